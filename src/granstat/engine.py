@@ -1,0 +1,639 @@
+"""Packing engine: molecular dynamics of 2D packings of Hertzian spheres under gravity.
+
+Implements the ensemble generator of Sec. II-A of Snoeijer et al., PRE 70,
+011301 (2004): frictionless 3D spheres whose centres move in a vertical
+plane, periodic in ``x``, above a rigid frictionless flat wall at ``z = 0``,
+deposited from a dilute gas and brought to rest by a dissipative force that
+acts only while two particles (or a particle and the wall) overlap.  Units
+and conventions are those of :mod:`granstat.units`.
+
+Design
+------
+* State is a handful of flat ``float64`` arrays (positions, velocities,
+  forces); parameters are an immutable, validated :class:`PackingParams`.
+* The whole stepping loop -- velocity Verlet, Verlet neighbour list with a
+  skin built from a cell list, static checks and FIRE -- is one numba kernel,
+  :func:`_run_kernel`, compiled without ``fastmath`` (it made runs
+  irreproducible) and single-threaded (one packing per core scales
+  perfectly at this N).  Everything is deterministic given the seed.
+* Forces (per contact, with ``n`` the unit vector from ``i`` to ``j`` and
+  ``delta = r_i + r_j - |x_j - x_i|``)::
+
+      F_n = k_n (delta^{3/2} + A delta^{1/2} d(delta)/dt),   F_n >= 0
+
+  a Hertz-consistent viscoelastic law (Kuwabara & Kono 1987; Brilliantov
+  et al. 1996) whose damping is proportional to the contact stiffness, so
+  the damping-to-stiffness ratio is the same at every overlap.  ``A`` is set
+  by ``damping_ratio``: the damping ratio of a mean particle resting on the
+  wall, ``A = 3 zeta / omega_ref``, with ``omega_ref = sqrt(1.5 / deformation)``
+  the small-oscillation frequency of that contact.  The total normal force is
+  clipped at zero (never attractive).  The damping uses the half-step
+  velocities of velocity Verlet.
+* Time step: ``dt = t_c / steps_per_collision`` where ``t_c`` is the Hertz
+  collision time (:func:`granstat.units.hertz_collision_time`) of two
+  ``r_min`` grains meeting at the largest free-fall speed of the gas,
+  ``sqrt(2 g H_gas)`` -- the stiffest contacts of the run (impacts reach
+  ~9 % overlap at the paper's softness).  It is capped at 1/20 of the
+  oscillation period of the stiffest *static* contact, two ``r_min`` grains at
+  the bottom carrying ``4 N <m> g / width`` (about 2-4 % overlap at the
+  paper's softness).  FIRE's maximum step is 1/10 of that period: the explicit
+  damping term, not only the Hertz period, limits the step.
+* Protocols: ``md`` is the paper's, damped MD until static.  ``fire`` runs the
+  same MD until the deposit has settled (kinetic energy per particle below
+  ``settle_ke``, held over ``hold_checks`` checks) and then relaxes with FIRE
+  (Bitzek et al., PRL 97, 170201 (2006)) on the same forces; plain MD spends
+  most of its steps damping slow collective modes that FIRE removes in a few
+  thousand steps.
+* Static criterion, checked every ``check_every`` steps and required at
+  ``hold_checks`` consecutive checks (a single check can land on the turning
+  point of a slow oscillation): kinetic energy per particle below ``ke_tol``
+  (in m g d) and ``max_i |sum_j F_ij + m_i g| / (m_i g)`` below ``force_tol``,
+  evaluated with the elastic forces only.  A run that does not get there
+  within ``max_steps``, or blows up, raises :class:`PackingError`; nothing is
+  ever returned as static that is not.
+* The net ``x`` momentum is conserved (periodic ``x``, frictionless floor), so
+  the initial centre-of-mass ``x`` velocity is removed: a drift never dies.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from . import units
+
+PROTOCOLS = ("md", "fire")
+
+# Kernel status codes.
+_STATIC, _STEP_CAP, _NAN, _LEFT_BOX, _NB_OVERFLOW = 0, 1, 2, 3, 4
+# Phases: MD deposition, FIRE relaxation.
+_PHASE_MD, _PHASE_FIRE = 0, 1
+
+
+class PackingError(RuntimeError):
+    """A packing did not reach the static criterion, or the run blew up."""
+
+
+@dataclass(frozen=True)
+class PackingParams:
+    """Parameters of one ensemble of packings (Sec. II-A).
+
+    All lengths in mean diameters, times in ``sqrt(d/g)``, energies in ``m g d``.
+    """
+
+    n: int = 1180
+    """Number of particles."""
+    r_min: float = 0.4
+    """Smallest radius; radii are uniform in ``[r_min, r_max]``."""
+    r_max: float = 0.6
+    width: float = 24.0
+    """Period of the box in ``x``."""
+    deformation: float = 1e-3
+    """Overlap / d of a mean particle resting on the wall under its own weight."""
+    protocol: str = "fire"
+    """``"md"`` (damped MD until static, the paper's) or ``"fire"``."""
+    damping_ratio: float = 0.2
+    """Damping ratio of a mean particle's wall contact (sets ``A``)."""
+    steps_per_collision: float = 20.0
+    """Time steps per Hertz collision time of the stiffest impact."""
+    skin: float = 0.3
+    """Verlet-list skin."""
+    gas_spacing: float = 1.25
+    """Lattice spacing of the initial gas, in units of ``2 r_max``."""
+    gas_speed: float = 0.5
+    """Standard deviation of each initial velocity component."""
+    ke_tol: float = 1e-12
+    """Static criterion: kinetic energy per particle (m g d)."""
+    force_tol: float = 1e-4
+    """Static criterion: max_i |net force on i| / (m_i g)."""
+    hold_checks: int = 3
+    """Consecutive checks at which the static criterion must hold."""
+    check_every: int = 200
+    """Steps between static checks."""
+    settle_ke: float = 1e-5
+    """``fire`` protocol: KE per particle below which the deposit counts as settled."""
+    max_steps: int = 3_000_000
+    """Step cap; a run that is not static by then raises :class:`PackingError`."""
+    fire_alpha0: float = 0.1
+    fire_f_inc: float = 1.1
+    fire_f_dec: float = 0.5
+    fire_f_alpha: float = 0.99
+    fire_n_min: int = 5
+
+    def __post_init__(self) -> None:
+        def bad(key: str, why: str) -> None:
+            raise ValueError(f"invalid packing parameter {key!r}: {why}")
+
+        if not isinstance(self.n, (int, np.integer)) or self.n <= 0:
+            bad("n", f"must be a positive integer, got {self.n!r}")
+        if not self.r_min > 0:
+            bad("r_min", f"must be > 0, got {self.r_min!r}")
+        if not self.r_max >= self.r_min:
+            bad("r_min", f"r_min={self.r_min} exceeds r_max={self.r_max}")
+        if self.protocol not in PROTOCOLS:
+            bad("protocol", f"unknown protocol {self.protocol!r}; choose one of {PROTOCOLS}")
+        if not self.deformation > 0 or self.deformation > 0.05:
+            bad("deformation", f"must be in (0, 0.05], got {self.deformation!r}")
+        if not self.skin > 0:
+            bad("skin", f"must be > 0, got {self.skin!r}")
+        min_width = 3.0 * (2.0 * self.r_max + self.skin)
+        if not self.width >= min_width:
+            bad("width", f"must be at least 3 cells = {min_width:.3g} for r_max={self.r_max}, got {self.width!r}")
+        if not self.gas_spacing >= 1.0:
+            bad("gas_spacing", f"must be >= 1 (no initial overlaps), got {self.gas_spacing!r}")
+        for key in ("damping_ratio", "gas_speed"):
+            if not getattr(self, key) >= 0:
+                bad(key, f"must be >= 0, got {getattr(self, key)!r}")
+        for key in ("ke_tol", "force_tol", "settle_ke", "steps_per_collision"):
+            if not getattr(self, key) > 0:
+                bad(key, f"must be > 0, got {getattr(self, key)!r}")
+        for key in ("hold_checks", "check_every", "max_steps", "fire_n_min"):
+            if int(getattr(self, key)) < 1:
+                bad(key, f"must be >= 1, got {getattr(self, key)!r}")
+
+    # Derived quantities -------------------------------------------------
+    @property
+    def e_star(self) -> float:
+        """Contact modulus ``E*`` (:func:`granstat.units.effective_modulus`)."""
+        return units.effective_modulus(self.deformation)
+
+    @property
+    def damping_time(self) -> float:
+        """Viscoelastic time constant ``A`` of the force law."""
+        omega_ref = math.sqrt(1.5 / self.deformation)
+        return 3.0 * self.damping_ratio / omega_ref
+
+    @property
+    def gas_columns(self) -> int:
+        return max(1, int(self.width // (2.0 * self.r_max * self.gas_spacing)))
+
+    @property
+    def gas_height(self) -> float:
+        a = 2.0 * self.r_max * self.gas_spacing
+        rows = -(-self.n // self.gas_columns)
+        return rows * a + self.r_max
+
+    def _stiffest_static_period(self) -> float:
+        m_min = float(units.mass_of_radius(self.r_min))
+        r_eff = self.r_min / 2.0
+        f_static = 4.0 * self.n / self.width  # ~4x the mean weight on a bottom grain
+        delta = (f_static / units.hertz_prefactor(self.e_star, r_eff)) ** (2.0 / 3.0)
+        return units.hertz_period(m_min / 2.0, r_eff, self.e_star, delta)
+
+    @property
+    def dt(self) -> float:
+        """MD time step (see the module docstring)."""
+        m_min = float(units.mass_of_radius(self.r_min))
+        v_impact = math.sqrt(2.0 * units.GRAVITY * self.gas_height)
+        t_c = units.hertz_collision_time(m_min / 2.0, self.r_min / 2.0, self.e_star, v_impact)
+        return min(t_c / self.steps_per_collision, self._stiffest_static_period() / 20.0)
+
+    @property
+    def fire_dt_max(self) -> float:
+        """FIRE's maximum step: 1/10 of the stiffest static contact's period."""
+        return self._stiffest_static_period() / 10.0
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class Packing:
+    """A static packing and its contact forces (the ``granstat.packings`` record).
+
+    ``contact_force[k]`` is the elastic force exerted ON ``contact_pairs[k, 0]``
+    BY ``contact_pairs[k, 1]``; ``wall_force[k]`` is the upward force of the
+    wall on ``wall_particles[k]``.
+    """
+
+    position: np.ndarray
+    radius: np.ndarray
+    mass: np.ndarray
+    contact_pairs: np.ndarray
+    contact_force: np.ndarray
+    wall_particles: np.ndarray
+    wall_force: np.ndarray
+    attrs: dict = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return int(self.radius.shape[0])
+
+
+# ----------------------------------------------------------------------------
+# numba kernels
+# ----------------------------------------------------------------------------
+
+@numba.njit(cache=True)
+def _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, e_star, x_ref, z_ref):
+    """Half Verlet list (j > i) from a cell list; periodic in x.
+
+    Wraps ``x`` into [0, width) first.  The lateral image shift of each pair is
+    stored, so the list stays valid while particles move less than skin/2.
+    Returns the number of pairs, or -1 if ``nb_j`` is too small.
+    """
+    n = x.shape[0]
+    r_max = 0.0
+    z_lo = 1e300
+    z_hi = -1e300
+    for i in range(n):
+        xi = x[i] % width
+        x[i] = xi
+        x_ref[i] = xi
+        z_ref[i] = z[i]
+        if r[i] > r_max:
+            r_max = r[i]
+        if z[i] < z_lo:
+            z_lo = z[i]
+        if z[i] > z_hi:
+            z_hi = z[i]
+    cell = 2.0 * r_max + skin
+    ncx = int(width // cell)
+    cw = width / ncx
+    ncz = int((z_hi - z_lo) // cell) + 1
+    head = np.full(ncx * ncz, -1, dtype=np.int64)
+    nxt = np.empty(n, dtype=np.int64)
+    cx = np.empty(n, dtype=np.int64)
+    cz = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        ix = int(x[i] / cw)
+        if ix >= ncx:
+            ix = ncx - 1
+        iz = int((z[i] - z_lo) / cell)
+        if iz >= ncz:
+            iz = ncz - 1
+        cx[i] = ix
+        cz[i] = iz
+        c = iz * ncx + ix
+        nxt[i] = head[c]
+        head[c] = i
+    cap = nb_j.shape[0]
+    k = 0
+    for i in range(n):
+        nb_start[i] = k
+        for dzc in range(-1, 2):
+            jz = cz[i] + dzc
+            if jz < 0 or jz >= ncz:
+                continue
+            for dxc in range(-1, 2):
+                jx = cx[i] + dxc
+                shift = 0.0
+                if jx < 0:
+                    jx += ncx
+                    shift = -width
+                elif jx >= ncx:
+                    jx -= ncx
+                    shift = width
+                j = head[jz * ncx + jx]
+                while j >= 0:
+                    if j > i:
+                        dx = x[j] + shift - x[i]
+                        dz = z[j] - z[i]
+                        rc = r[i] + r[j] + skin
+                        if dx * dx + dz * dz < rc * rc:
+                            if k >= cap:
+                                return -1
+                            nb_j[k] = j
+                            nb_shift[k] = shift
+                            nb_sumr[k] = r[i] + r[j]
+                            nb_kn[k] = (4.0 / 3.0) * e_star * math.sqrt(r[i] * r[j] / (r[i] + r[j]))
+                            k += 1
+                    j = nxt[j]
+    nb_start[n] = k
+    return k
+
+
+@numba.njit(cache=True)
+def _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, a_damp, fx, fz):
+    """Total force (contacts, wall, gravity) on every particle.
+
+    With ``a_damp = 0`` this is the elastic force plus gravity, the quantity
+    whose balance defines a static packing.
+    """
+    n = x.shape[0]
+    for i in range(n):
+        fx[i] = 0.0
+        fz[i] = 0.0
+    for i in range(n):
+        xi = x[i]
+        zi = z[i]
+        vxi = vx[i]
+        vzi = vz[i]
+        fxi = 0.0
+        fzi = -m[i]
+        for k in range(nb_start[i], nb_start[i + 1]):
+            j = nb_j[k]
+            dx = x[j] + nb_shift[k] - xi
+            dz = z[j] - zi
+            d2 = dx * dx + dz * dz
+            s = nb_sumr[k]
+            if d2 < s * s:
+                d = math.sqrt(d2)
+                delta = s - d
+                nx = dx / d
+                nz = dz / d
+                # rate of overlap growth: d(delta)/dt = -(v_j - v_i) . n
+                vn = (vx[j] - vxi) * nx + (vz[j] - vzi) * nz
+                fn = nb_kn[k] * math.sqrt(delta) * (delta - a_damp * vn)
+                if fn > 0.0:
+                    fxi -= fn * nx
+                    fzi -= fn * nz
+                    fx[j] += fn * nx
+                    fz[j] += fn * nz
+        delta = r[i] - zi
+        if delta > 0.0:
+            fn = kn_wall[i] * math.sqrt(delta) * (delta - a_damp * vzi)
+            if fn > 0.0:
+                fzi += fn
+        fx[i] += fxi
+        fz[i] += fzi
+
+
+@numba.njit(cache=True)
+def _static_measures(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, fx_el, fz_el):
+    """(kinetic energy per particle, max_i |F_el,i + m_i g| / (m_i g))."""
+    n = x.shape[0]
+    _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, 0.0, fx_el, fz_el)
+    ke = 0.0
+    res = 0.0
+    for i in range(n):
+        ke += 0.5 * m[i] * (vx[i] * vx[i] + vz[i] * vz[i])
+        ri = math.sqrt(fx_el[i] * fx_el[i] + fz_el[i] * fz_el[i]) / m[i]
+        if ri > res:
+            res = ri
+    return ke / n, res
+
+
+@numba.njit(cache=True)
+def _run_kernel(x, z, vx, vz, r, m, kn_wall, e_star, width, skin, a_damp, dt_md, dt_max,
+                protocol_fire, settle_ke, ke_tol, force_tol, hold_checks, check_every, max_steps,
+                z_ceiling, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, fstate, istate, fire_par):
+    """Advance the packing until static, the step cap, or a blow-up.
+
+    Resumable: the integrator state lives in ``fstate`` = [dt, alpha, ke, res]
+    and ``istate`` = [steps, phase, hold, n_positive, rebuilds, fire_start].
+    Returns a status code.
+    """
+    n = x.shape[0]
+    fx = np.zeros(n)
+    fz = np.zeros(n)
+    fxe = np.zeros(n)
+    fze = np.zeros(n)
+    x_ref = np.empty(n)
+    z_ref = np.empty(n)
+    inv_m = 1.0 / m
+    alpha0, f_inc, f_dec, f_alpha, n_min = fire_par[0], fire_par[1], fire_par[2], fire_par[3], int(fire_par[4])
+    half_skin2 = 0.25 * skin * skin
+    if _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, e_star, x_ref, z_ref) < 0:
+        return _NB_OVERFLOW
+    istate[4] += 1
+    _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, a_damp, fx, fz)
+    dt = fstate[0]
+    alpha = fstate[1]
+    while istate[0] < max_steps:
+        # --- velocity Verlet: half kick, drift ---
+        need = False
+        for i in range(n):
+            vx[i] += 0.5 * dt * fx[i] * inv_m[i]
+            vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+            x[i] += dt * vx[i]
+            z[i] += dt * vz[i]
+            ddx = x[i] - x_ref[i]
+            ddz = z[i] - z_ref[i]
+            if ddx * ddx + ddz * ddz > half_skin2:
+                need = True
+        if need:
+            for i in range(n):
+                if not (z[i] == z[i]) or not (x[i] == x[i]):
+                    fstate[0] = dt
+                    return _NAN
+                if z[i] < -r[i] or z[i] > z_ceiling:
+                    fstate[0] = dt
+                    return _LEFT_BOX
+            if _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, e_star, x_ref, z_ref) < 0:
+                fstate[0] = dt
+                return _NB_OVERFLOW
+            istate[4] += 1
+        _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, a_damp, fx, fz)
+        for i in range(n):
+            vx[i] += 0.5 * dt * fx[i] * inv_m[i]
+            vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+        istate[0] += 1
+        # --- FIRE velocity mixing ---
+        if istate[1] == _PHASE_FIRE:
+            p = 0.0
+            vv = 0.0
+            ff = 0.0
+            for i in range(n):
+                p += fx[i] * vx[i] + fz[i] * vz[i]
+                vv += vx[i] * vx[i] + vz[i] * vz[i]
+                ff += fx[i] * fx[i] + fz[i] * fz[i]
+            if p > 0.0:
+                scale = alpha * math.sqrt(vv / ff) if ff > 0.0 else 0.0
+                for i in range(n):
+                    vx[i] = (1.0 - alpha) * vx[i] + scale * fx[i]
+                    vz[i] = (1.0 - alpha) * vz[i] + scale * fz[i]
+                istate[3] += 1
+                if istate[3] > n_min:
+                    dt = min(dt * f_inc, dt_max)
+                    alpha *= f_alpha
+            else:
+                istate[3] = 0
+                dt *= f_dec
+                alpha = alpha0
+                for i in range(n):
+                    vx[i] = 0.0
+                    vz[i] = 0.0
+        # --- checks ---
+        if istate[0] % check_every == 0:
+            for i in range(n):
+                if not (z[i] == z[i]) or not (x[i] == x[i]) or not (vz[i] == vz[i]):
+                    fstate[0] = dt
+                    return _NAN
+                if z[i] < -r[i] or z[i] > z_ceiling:
+                    fstate[0] = dt
+                    return _LEFT_BOX
+            ke, res = _static_measures(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, fxe, fze)
+            fstate[2] = ke
+            fstate[3] = res
+            if istate[1] == _PHASE_MD and protocol_fire:
+                if ke < settle_ke:
+                    istate[2] += 1
+                else:
+                    istate[2] = 0
+                if istate[2] >= hold_checks:
+                    istate[1] = _PHASE_FIRE
+                    istate[2] = 0
+                    istate[3] = 0
+                    istate[5] = istate[0]
+                    alpha = alpha0
+                    dt = dt_md
+            else:
+                if ke < ke_tol and res < force_tol:
+                    istate[2] += 1
+                else:
+                    istate[2] = 0
+                if istate[2] >= hold_checks:
+                    fstate[0] = dt
+                    fstate[1] = alpha
+                    return _STATIC
+    fstate[0] = dt
+    fstate[1] = alpha
+    return _STEP_CAP
+
+
+@numba.njit(cache=True)
+def _contacts(x, z, r, e_star, width):
+    """All overlapping pairs (i < j) with the elastic force on i by j, and the
+    wall contacts with the wall's upward force.  Brute force over a cell-free
+    O(N^2/2) loop is avoided by sorting on z."""
+    n = x.shape[0]
+    order = np.argsort(z)
+    r_max = r.max()
+    pairs_i = []
+    pairs_j = []
+    fxs = []
+    fzs = []
+    for a in range(n):
+        i = order[a]
+        for b in range(a + 1, n):
+            j = order[b]
+            if z[j] - z[i] > 2.0 * r_max:
+                break
+            dx = x[j] - x[i]
+            dx -= width * round(dx / width)
+            dz = z[j] - z[i]
+            s = r[i] + r[j]
+            d2 = dx * dx + dz * dz
+            if d2 < s * s:
+                d = math.sqrt(d2)
+                delta = s - d
+                fn = (4.0 / 3.0) * e_star * math.sqrt(r[i] * r[j] / s) * delta * math.sqrt(delta)
+                lo, hi, sign = (i, j, 1.0) if i < j else (j, i, -1.0)
+                # force on i by j is -fn * n_ij, with n_ij from i to j
+                pairs_i.append(lo)
+                pairs_j.append(hi)
+                fxs.append(-sign * fn * dx / d)
+                fzs.append(-sign * fn * dz / d)
+    m_pairs = len(pairs_i)
+    cp = np.empty((m_pairs, 2), dtype=np.int32)
+    cf = np.empty((m_pairs, 2), dtype=np.float64)
+    for k in range(m_pairs):
+        cp[k, 0] = pairs_i[k]
+        cp[k, 1] = pairs_j[k]
+        cf[k, 0] = fxs[k]
+        cf[k, 1] = fzs[k]
+    return cp, cf
+
+
+# ----------------------------------------------------------------------------
+# Python driver
+# ----------------------------------------------------------------------------
+
+def initial_gas(params: PackingParams, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Random, non-overlapping dilute gas: radii uniform in [r_min, r_max],
+    centres on a jittered square lattice of spacing ``gas_spacing * 2 r_max``
+    (random lattice-site order), Gaussian velocities of std ``gas_speed``
+    with the centre-of-mass x velocity removed.  Returns (pos, vel, radius)."""
+    n = params.n
+    radius = rng.uniform(params.r_min, params.r_max, size=n)
+    a = 2.0 * params.r_max * params.gas_spacing
+    cols = params.gas_columns
+    rows = -(-n // cols)
+    site = rng.permutation(rows * cols)[:n]
+    site.sort()  # fill from the bottom: the lowest rows are complete
+    col = site % cols
+    row = site // cols
+    ax = params.width / cols
+    jitter_x = (ax - 2.0 * radius) / 2.0
+    jitter_z = (a - 2.0 * radius) / 2.0
+    x = (col + 0.5) * ax + rng.uniform(-1.0, 1.0, size=n) * jitter_x
+    z = params.r_max + 0.5 * (a - 2.0 * params.r_max) + row * a + rng.uniform(-1.0, 1.0, size=n) * jitter_z
+    vel = rng.normal(0.0, params.gas_speed, size=(n, 2))
+    mass = units.mass_of_radius(radius)
+    vel[:, 0] -= np.sum(mass * vel[:, 0]) / np.sum(mass)
+    return np.column_stack([x % params.width, z]), vel, radius
+
+
+_STATUS_TEXT = {
+    _STEP_CAP: "did not reach the static criterion within max_steps",
+    _NAN: "blew up (NaN in the state)",
+    _LEFT_BOX: "blew up (a particle left the box)",
+}
+
+
+def make_packing(params: PackingParams, seed: int, *, label: str = "") -> Packing:
+    """Generate one static packing from a seeded dilute gas (Sec. II-A).
+
+    Raises :class:`PackingError` (naming ``label``, the seed and the residual)
+    if the static criterion is not reached.
+    """
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    pos, vel, radius = initial_gas(params, rng)
+    x = np.ascontiguousarray(pos[:, 0])
+    z = np.ascontiguousarray(pos[:, 1])
+    vx = np.ascontiguousarray(vel[:, 0])
+    vz = np.ascontiguousarray(vel[:, 1])
+    mass = np.asarray(units.mass_of_radius(radius))
+    e_star = params.e_star
+    kn_wall = np.asarray(units.hertz_prefactor(e_star, radius), dtype=np.float64)
+    n = params.n
+    cap = 16 * n
+    nb_start = np.zeros(n + 1, dtype=np.int64)
+    fstate = np.array([params.dt, params.fire_alpha0, np.inf, np.inf])
+    istate = np.zeros(6, dtype=np.int64)
+    fire_par = np.array([params.fire_alpha0, params.fire_f_inc, params.fire_f_dec, params.fire_f_alpha,
+                         float(params.fire_n_min)])
+    z_ceiling = 2.0 * params.gas_height + 50.0
+    while True:
+        nb_j = np.zeros(cap, dtype=np.int64)
+        nb_shift = np.zeros(cap)
+        nb_sumr = np.zeros(cap)
+        nb_kn = np.zeros(cap)
+        status = _run_kernel(x, z, vx, vz, radius, mass, kn_wall, e_star, params.width, params.skin,
+                             params.damping_time, params.dt, params.fire_dt_max, params.protocol == "fire",
+                             params.settle_ke, params.ke_tol, params.force_tol, params.hold_checks,
+                             params.check_every, params.max_steps, z_ceiling, nb_start, nb_j, nb_shift,
+                             nb_sumr, nb_kn, fstate, istate, fire_par)
+        if status != _NB_OVERFLOW:
+            break
+        cap *= 2
+    steps = int(istate[0])
+    ke, res = float(fstate[2]), float(fstate[3])
+    if status != _STATIC:
+        where = f"{label} " if label else ""
+        raise PackingError(
+            f"packing {where}(seed {seed}) {_STATUS_TEXT[status]} after {steps} steps: "
+            f"kinetic energy per particle {ke:.3g} (tol {params.ke_tol:g}), "
+            f"max force residual {res:.3g} m g (tol {params.force_tol:g})")
+    x %= params.width
+    cp, cf = _contacts(x, z, radius, e_star, params.width)
+    wall = np.flatnonzero(z < radius).astype(np.int32)
+    delta_w = radius[wall] - z[wall]
+    wall_force = kn_wall[wall] * delta_w**1.5
+    attrs = dict(seed=int(seed), width=params.width, r_min=params.r_min, r_max=params.r_max,
+                 deformation=params.deformation, protocol=params.protocol, dt=params.dt, steps=steps,
+                 fire_steps=int(steps - istate[5]) if params.protocol == "fire" else 0,
+                 kinetic_energy_per_particle=ke, max_force_residual=res,
+                 wall_time=time.perf_counter() - t0)
+    return Packing(position=np.column_stack([x, z]), radius=radius, mass=mass, contact_pairs=cp,
+                   contact_force=cf, wall_particles=wall, wall_force=wall_force, attrs=attrs)
+
+
+def net_force_residual(packing: Packing) -> np.ndarray:
+    """|sum of stored contact and wall forces + m g| / (m g) per particle:
+    the force balance of a static packing, from its stored forces alone."""
+    n = packing.n
+    f = np.zeros((n, 2))
+    f[:, 1] -= packing.mass * units.GRAVITY
+    i, j = packing.contact_pairs[:, 0], packing.contact_pairs[:, 1]
+    np.add.at(f, i, packing.contact_force)
+    np.add.at(f, j, -packing.contact_force)
+    np.add.at(f[:, 1], packing.wall_particles, packing.wall_force)
+    return np.hypot(f[:, 0], f[:, 1]) / (packing.mass * units.GRAVITY)
