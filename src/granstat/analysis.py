@@ -1,0 +1,478 @@
+"""Force-network analysis of static packings (Secs. II-V of Snoeijer et al. 2004).
+
+Definitions (written down once; units of :mod:`granstat.units`)
+---------------------------------------------------------------
+* **Contact force** ``F_ij`` (stored in the packing), magnitude ``F``; its
+  **angle** ``phi`` in [0, pi] with the horizontal axis is the angle of the
+  line from the lower to the upper particle centre (Sec. II-C); its vertical
+  component ``F_z = |(F_ij)_z|``.
+* **Above / below**: a partner whose centre is higher / lower.  ``n_above``
+  (the paper's ``n_c``) counts contacts from above, ``n_below`` (``n_b``)
+  contacts from below, the wall counting as one from below.
+* **Weight**, Eq. (defweight): ``W_j = m_j g + sum over contacts from above of
+  F_z`` -- the downward vertical force the particles above exert on ``j``.
+  In a static packing it equals the upward force from below
+  (:attr:`ContactNetwork.weights_from_below`).
+* **Bottom particles** touch the wall.  **Intralayer** contacts are the
+  "almost horizontal" ones (Fig. 5 caption): rule ``"angle"`` -- within
+  ``intralayer_angle`` degrees of horizontal (default 20; real intralayer
+  contacts at the bottom lie within ~12 deg, layer-to-layer ones near 60 deg);
+  rule ``"topological"`` -- between two bottom particles; rule ``"none"``.
+  The weight always includes every contact from above (it is the measured
+  wall force); the rule only decides which contacts count in ``n_c``.
+  **Layer-to-layer** forces join a bottom particle to a partner above it
+  that is not intralayer.
+* **Slices**: one diameter thick, ``k <= h < k+1``, by particle centre for
+  weights and by contact point for forces.  Within each slice of each
+  realization forces are rescaled by the slice's mean ``F`` and weights by
+  its mean ``W``: ``f = F/<F>``, ``f_z = F_z/<F>``, ``w = W/<W>``.  The bottom
+  particles' weights are rescaled by their own mean, layer-to-layer forces
+  by theirs.  Region ``bulk`` is ``10 <= h < 30``.
+* **Top surface** of a realization: the mean, over 1-diameter-wide columns,
+  of the highest particle centre in the column (the paper puts it near h=46).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .engine import Packing
+from .io import atomic_output
+from .stats import Histogram, Means
+
+NC_RULES = ("none", "angle", "topological")
+MAX_NC = 6  # n_c, n_b are clipped at this value in histograms
+
+
+class ContactNetwork:
+    """Contact geometry, forces and weights of one static packing.
+
+    Usage: ``net = ContactNetwork(intralayer_angle=20).compute(packing)``; the
+    results are read-only properties (arrays must not be modified).
+    """
+
+    def __init__(self, intralayer_angle: float = 20.0):
+        if not 0.0 <= intralayer_angle < 90.0:
+            raise ValueError(f"intralayer_angle must be in [0, 90) degrees, got {intralayer_angle!r}")
+        self.intralayer_angle = float(intralayer_angle)
+        self._p: Packing | None = None
+
+    def compute(self, packing: Packing) -> ContactNetwork:
+        self._p = packing
+        p = packing
+        width = float(p.attrs.get("width", 0.0))
+        a = p.contact_pairs[:, 0].astype(np.int64)
+        b = p.contact_pairs[:, 1].astype(np.int64)
+        pos = p.position
+        dx = pos[b, 0] - pos[a, 0]
+        if width > 0:
+            dx -= width * np.round(dx / width)
+        dz = pos[b, 1] - pos[a, 1]
+        b_higher = dz >= 0
+        self._lower = np.where(b_higher, a, b)
+        self._upper = np.where(b_higher, b, a)
+        sgn = np.where(b_higher, 1.0, -1.0)
+        ux, uz = sgn * dx, sgn * dz  # from lower to upper centre, uz >= 0
+        self._phi = np.arctan2(uz, ux)
+        self._force = np.hypot(p.contact_force[:, 0], p.contact_force[:, 1])
+        self._force_z = np.abs(p.contact_force[:, 1])
+        dist = np.hypot(dx, dz)
+        overlap = p.radius[a] + p.radius[b] - dist
+        with np.errstate(invalid="ignore", divide="ignore"):
+            along = np.where(dist > 0, (p.radius[a] - 0.5 * overlap) / dist, 0.5)
+        self._contact_height = pos[a, 1] + along * dz
+        n = p.n
+        self._is_bottom = np.zeros(n, bool)
+        self._is_bottom[p.wall_particles] = True
+        theta = np.deg2rad(self.intralayer_angle)
+        self._angle_intralayer = (self._phi < theta) | (self._phi > np.pi - theta)
+        self._topo_intralayer = self._is_bottom[a] & self._is_bottom[b]
+        return self
+
+    def _need(self) -> Packing:
+        if self._p is None:
+            raise RuntimeError("call compute(packing) first")
+        return self._p
+
+    # --- per contact ---------------------------------------------------
+    @property
+    def lower(self) -> np.ndarray:
+        """Index of the lower particle of each contact."""
+        self._need()
+        return self._lower
+
+    @property
+    def upper(self) -> np.ndarray:
+        self._need()
+        return self._upper
+
+    @property
+    def force(self) -> np.ndarray:
+        """|F_ij| per contact."""
+        self._need()
+        return self._force
+
+    @property
+    def force_z(self) -> np.ndarray:
+        """|(F_ij)_z| per contact: the downward push of the upper on the lower particle."""
+        self._need()
+        return self._force_z
+
+    @property
+    def angle(self) -> np.ndarray:
+        """phi in [0, pi]: angle of the lower-to-upper line with the horizontal (Sec. II-C)."""
+        self._need()
+        return self._phi
+
+    @property
+    def contact_height(self) -> np.ndarray:
+        """Height of the contact point (used to slice forces)."""
+        self._need()
+        return self._contact_height
+
+    def intralayer(self, rule: str) -> np.ndarray:
+        """Mask of contacts that are intralayer under ``rule``: ``"none"``,
+        ``"topological"``, ``"angle"`` (this network's ``intralayer_angle``) or
+        ``"angle:DEG"`` (another angle)."""
+        self._need()
+        name, _, deg = rule.partition(":")
+        if name == "none" and not deg:
+            return np.zeros(self._phi.shape, bool)
+        if name == "angle":
+            if not deg:
+                return self._angle_intralayer
+            theta = np.deg2rad(float(deg))
+            return (self._phi < theta) | (self._phi > np.pi - theta)
+        if name == "topological" and not deg:
+            return self._topo_intralayer
+        raise ValueError(f"unknown n_c rule {rule!r}; choose one of {NC_RULES} or 'angle:DEG'")
+
+    def layer_to_layer(self, rule: str = "angle") -> np.ndarray:
+        """Contacts between a bottom particle and a partner above it that are
+        not intralayer under ``rule`` (Fig. 2b)."""
+        self._need()
+        return self._is_bottom[self._lower] & ~self.intralayer(rule)
+
+    # --- per particle --------------------------------------------------
+    @property
+    def is_bottom(self) -> np.ndarray:
+        """Particles touching the wall."""
+        self._need()
+        return self._is_bottom
+
+    @cached_property
+    def weights(self) -> np.ndarray:
+        """W_j = m_j g + sum of F_z from contacts above, Eq. (defweight)."""
+        p = self._need()
+        return p.mass + np.bincount(self._lower, weights=self._force_z, minlength=p.n)
+
+    @cached_property
+    def weights_from_below(self) -> np.ndarray:
+        """Upward vertical force from below (contacts and wall); equals
+        :attr:`weights` in a static packing."""
+        p = self._need()
+        wb = np.bincount(self._upper, weights=self._force_z, minlength=p.n)
+        wb[p.wall_particles] += p.wall_force
+        return wb
+
+    def n_above(self, rule: str = "none") -> np.ndarray:
+        """n_c: contacts from above, intralayer contacts under ``rule`` excluded."""
+        p = self._need()
+        keep = ~self.intralayer(rule)
+        return np.bincount(self._lower[keep], minlength=p.n)
+
+    @cached_property
+    def n_below(self) -> np.ndarray:
+        """n_b: contacts from below, the wall included (every contact counted)."""
+        p = self._need()
+        nb = np.bincount(self._upper, minlength=p.n)
+        nb[p.wall_particles] += 1
+        return nb
+
+    @cached_property
+    def top_surface(self) -> float:
+        """Mean over 1-d-wide columns of the highest particle centre."""
+        p = self._need()
+        width = float(p.attrs.get("width", np.ptp(p.position[:, 0]) + 1.0))
+        ncol = max(1, int(round(width)))
+        col = np.minimum((p.position[:, 0] / width * ncol).astype(np.int64), ncol - 1)
+        top = np.full(ncol, -np.inf)
+        np.maximum.at(top, col, p.position[:, 1])
+        return float(np.mean(top[np.isfinite(top)]))
+
+
+def _slice_rescale(values: np.ndarray, heights: np.ndarray, nslices: int) -> tuple[np.ndarray, np.ndarray]:
+    """Divide each value by the mean of its 1-d slice; returns (rescaled, slice index)."""
+    s = np.floor(heights).astype(np.int64)
+    s = np.clip(s, 0, nslices - 1)
+    tot = np.bincount(s, weights=values, minlength=nslices)
+    cnt = np.bincount(s, minlength=nslices)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = tot / cnt
+    return values / mean[s], s
+
+
+@dataclass(frozen=True)
+class AnalysisConfig:
+    """What to measure and how (the ``analysis`` section of the workflow config)."""
+
+    bulk: tuple[float, float] = (10.0, 30.0)
+    """Bulk region, lo <= h < hi (the paper's 10 < h < 30)."""
+    extra_weight_slices: tuple[tuple[float, float], ...] = ((2.0, 3.0),)
+    """Further regions whose P(w) is measured (Fig. 5a: 2 < h < 3)."""
+    nc_rule_bulk: str = "none"
+    nc_rule_bottom: str = "angle"
+    intralayer_angle: float = 20.0
+    rule_variants: tuple[str, ...] = ("none", "topological", "angle:12", "angle:15", "angle:20", "angle:30")
+    """n_c rules whose bottom/bulk rho_{n_c} are recorded for the sensitivity report."""
+    f_max: float = 8.0
+    f_bins: int = 80
+    fz_bins: int = 160
+    w_max: float = 6.0
+    w_bins: int = 60
+    phi_bins: int = 36
+    nslices: int = 64
+    scatter_per_packing: int = 16
+
+    def __post_init__(self) -> None:
+        for key in ("nc_rule_bulk", "nc_rule_bottom"):
+            if getattr(self, key) not in NC_RULES:
+                raise ValueError(f"analysis.{key}: unknown rule {getattr(self, key)!r}; choose one of {NC_RULES}")
+        for v in self.rule_variants:
+            name, _, ang = v.partition(":")
+            if name not in NC_RULES or (ang and name != "angle"):
+                raise ValueError(f"analysis.rule_variants: bad entry {v!r} (use 'none', 'topological' or 'angle:DEG')")
+        if not self.bulk[0] < self.bulk[1]:
+            raise ValueError(f"analysis.bulk: lower bound must be below upper bound, got {self.bulk}")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> AnalysisConfig:
+        d = dict(d)
+        if "bulk" in d:
+            d["bulk"] = tuple(float(x) for x in d["bulk"])
+        if "extra_weight_slices" in d:
+            d["extra_weight_slices"] = tuple(tuple(float(x) for x in s) for s in d["extra_weight_slices"])
+        if "rule_variants" in d:
+            d["rule_variants"] = tuple(d["rule_variants"])
+        known = set(cls.__dataclass_fields__)
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"unknown analysis key(s): {', '.join(unknown)}")
+        return cls(**d)
+
+    def to_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+
+    def slice_name(self, lo: float, hi: float) -> str:
+        return f"h{lo:g}-{hi:g}"
+
+
+@dataclass
+class EnsembleMeasurement:
+    """Mergeable measurement of an ensemble of packings.
+
+    ``compute(packings)`` accumulates; ``merge`` combines two measurements
+    exactly; ``save``/``load`` round-trip through HDF5.  ``data`` maps names
+    to :class:`~granstat.stats.Histogram`, :class:`~granstat.stats.Means` or
+    sample arrays (see :meth:`_empty` for the list).
+    """
+
+    config: AnalysisConfig = field(default_factory=AnalysisConfig)
+    data: dict = field(default_factory=dict)
+    realizations: int = 0
+
+    def __post_init__(self) -> None:
+        if not self.data:
+            self.data = self._empty()
+
+    def _empty(self) -> dict:
+        c = self.config
+        f_edges = np.linspace(0.0, c.f_max, c.f_bins + 1)
+        fz_edges = np.linspace(0.0, c.f_max, c.fz_bins + 1)
+        fz_log = np.logspace(-3, 1, 41)
+        w_edges = np.linspace(0.0, c.w_max, c.w_bins + 1)
+        phi_edges = np.linspace(0.0, np.pi, c.phi_bins + 1)
+        int_edges = np.arange(-0.5, MAX_NC + 1.0)
+        k = MAX_NC + 1
+        d: dict = {
+            "f_bulk": Histogram.empty(f_edges), "f_l2l": Histogram.empty(f_edges),
+            "fz_bulk": Histogram.empty(fz_edges), "fz_l2l": Histogram.empty(fz_edges),
+            "fz_bulk_log": Histogram.empty(fz_log), "fz_l2l_log": Histogram.empty(fz_log),
+            "phi_bulk": Histogram.empty(phi_edges), "phi_l2l": Histogram.empty(phi_edges),
+            "w_bulk": Histogram.empty(w_edges, (k,)), "w_bottom": Histogram.empty(w_edges, (k,)),
+            "w_bulk_ncnb": Histogram.empty(w_edges, (k, k)),
+            "ncnb_bulk": Histogram.empty(int_edges, (k,)),
+            "phi_sorted_nc1": Histogram.empty(phi_edges, (1,)),
+            "phi_sorted_nc2": Histogram.empty(phi_edges, (2,)),
+            "phi_sorted_nc3": Histogram.empty(phi_edges, (3,)),
+            "rho_bottom_rules": Histogram.empty(int_edges, (len(c.rule_variants),)),
+            "rho_bulk_rules": Histogram.empty(int_edges, (len(c.rule_variants),)),
+            "slice_w2": Means.empty((c.nslices,)), "slice_f2": Means.empty((c.nslices,)),
+            "slice_particles": Means.empty((c.nslices,)),
+            "top_surface": Means.empty((1,)),
+            "fz_mean_bulk": Means.empty((1,)), "fz_mean_l2l": Means.empty((1,)),
+            "coordination_bulk": Means.empty((1,)),
+            "scatter_bulk": np.zeros((0, 2)), "scatter_l2l": np.zeros((0, 2)),
+        }
+        for lo, hi in c.extra_weight_slices:
+            d["w_" + c.slice_name(lo, hi)] = Histogram.empty(w_edges, (k,))
+        return d
+
+    # ------------------------------------------------------------------
+    def compute(self, packings: Iterable[Packing]) -> EnsembleMeasurement:
+        """Measure every packing of ``packings`` and accumulate."""
+        for pk in packings:
+            self._add(pk)
+        return self
+
+    def _add(self, pk: Packing) -> None:
+        c = self.config
+        d = self.data
+        net = ContactNetwork(c.intralayer_angle).compute(pk)
+        z = pk.position[:, 1]
+        ns = c.nslices
+        lo, hi = c.bulk
+        # --- forces, rescaled per slice by contact height ---
+        f, sc = _slice_rescale(net.force, net.contact_height, ns)
+        fz = net.force_z * (f / np.where(net.force > 0, net.force, 1.0))
+        hc = net.contact_height
+        bulk_c = (hc >= lo) & (hc < hi)
+        l2l = net.layer_to_layer(c.nc_rule_bottom)
+        f_l2l_raw = net.force[l2l]
+        f_l2l = f_l2l_raw / f_l2l_raw.mean() if f_l2l_raw.size else f_l2l_raw
+        fz_l2l = net.force_z[l2l] / f_l2l_raw.mean() if f_l2l_raw.size else f_l2l_raw
+        d["f_bulk"].add_realization(f[bulk_c])
+        d["f_l2l"].add_realization(f_l2l)
+        d["fz_bulk"].add_realization(fz[bulk_c])
+        d["fz_l2l"].add_realization(fz_l2l)
+        d["fz_bulk_log"].add_realization(fz[bulk_c])
+        d["fz_l2l_log"].add_realization(fz_l2l)
+        d["phi_bulk"].add_realization(net.angle[bulk_c])
+        d["phi_l2l"].add_realization(net.angle[l2l])
+        d["fz_mean_bulk"].add_realization([fz[bulk_c].mean() if bulk_c.any() else np.nan])
+        d["fz_mean_l2l"].add_realization([fz_l2l.mean() if fz_l2l.size else np.nan])
+        # --- weights, rescaled per slice by particle centre ---
+        w, sp = _slice_rescale(net.weights, z, ns)
+        bulk_p = (z >= lo) & (z < hi)
+        nc_bulk = np.minimum(net.n_above(c.nc_rule_bulk), MAX_NC)
+        nc_bottom = np.minimum(net.n_above(c.nc_rule_bottom), MAX_NC)
+        nb = np.minimum(net.n_below, MAX_NC)
+        d["w_bulk"].add_realization(w[bulk_p], nc_bulk[bulk_p])
+        bottom = net.is_bottom
+        wb = net.weights[bottom]
+        d["w_bottom"].add_realization(wb / wb.mean() if wb.size else wb, nc_bottom[bottom])
+        for slo, shi in c.extra_weight_slices:
+            sel = (z >= slo) & (z < shi)
+            ws = net.weights[sel]
+            d["w_" + c.slice_name(slo, shi)].add_realization(ws / ws.mean() if ws.size else ws, nc_bulk[sel])
+        nc_all = np.minimum(net.n_above("none"), MAX_NC)
+        k = MAX_NC + 1
+        d["w_bulk_ncnb"].add_realization(w[bulk_p], nc_all[bulk_p] * k + nb[bulk_p])
+        d["ncnb_bulk"].add_realization(nb[bulk_p], nc_all[bulk_p])
+        d["coordination_bulk"].add_realization([np.mean(nc_all[bulk_p] + nb[bulk_p])])
+        # --- sorted angles of the contacts from above, bulk particles (Fig. 8) ---
+        keep = ~net.intralayer(c.nc_rule_bulk)
+        low = net.lower[keep]
+        phis = net.angle[keep]
+        order = np.lexsort((phis, low))
+        low, phis = low[order], phis[order]
+        nc_of_low = nc_bulk[low]
+        in_bulk = bulk_p[low]
+        first = np.r_[0, np.flatnonzero(np.diff(low)) + 1]
+        rank = np.arange(low.size) - np.repeat(first, np.diff(np.r_[first, low.size]))
+        for m in (1, 2, 3):
+            sel = in_bulk & (nc_of_low == m)
+            d[f"phi_sorted_nc{m}"].add_realization(phis[sel], rank[sel])
+        # --- n_c rule sensitivity (rho at the bottom and in the bulk) ---
+        vals_bottom, grp_bottom, vals_bulk, grp_bulk = [], [], [], []
+        for g, v in enumerate(c.rule_variants):
+            ncv = np.minimum(net.n_above(v), MAX_NC)
+            vals_bottom.append(ncv[bottom])
+            grp_bottom.append(np.full(int(bottom.sum()), g))
+            vals_bulk.append(ncv[bulk_p])
+            grp_bulk.append(np.full(int(bulk_p.sum()), g))
+        d["rho_bottom_rules"].add_realization(np.concatenate(vals_bottom), np.concatenate(grp_bottom))
+        d["rho_bulk_rules"].add_realization(np.concatenate(vals_bulk), np.concatenate(grp_bulk))
+        # --- second moments per slice (Fig. 11) and top surface ---
+        cnt_p = np.bincount(sp, minlength=ns)
+        cnt_c = np.bincount(sc, minlength=ns)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            w2 = np.bincount(sp, weights=w * w, minlength=ns) / cnt_p
+            f2 = np.bincount(sc, weights=f * f, minlength=ns) / cnt_c
+        w2[cnt_p < 1] = np.nan
+        f2[cnt_c < 1] = np.nan
+        d["slice_w2"].add_realization(w2)
+        d["slice_f2"].add_realization(f2)
+        d["slice_particles"].add_realization(cnt_p.astype(float))
+        d["top_surface"].add_realization([net.top_surface])
+        # --- scatter samples (f, phi), deterministic subsample ---
+        rng = np.random.default_rng(int(pk.attrs.get("seed", 0)) % (2**63))
+        for name, ff, ph in (("scatter_bulk", f[bulk_c], net.angle[bulk_c]), ("scatter_l2l", f_l2l, net.angle[l2l])):
+            take = min(c.scatter_per_packing, ff.size)
+            idx = np.sort(rng.choice(ff.size, size=take, replace=False)) if take else np.zeros(0, int)
+            d[name] = np.vstack([d[name], np.column_stack([ff[idx], ph[idx]])])
+        self.realizations += 1
+
+    # ------------------------------------------------------------------
+    def merge(self, other: EnsembleMeasurement) -> EnsembleMeasurement:
+        if self.config != other.config:
+            raise ValueError("cannot merge measurements made with different analysis configs")
+        out = {}
+        for k, v in self.data.items():
+            o = other.data[k]
+            out[k] = np.vstack([v, o]) if isinstance(v, np.ndarray) else v.merge(o)
+        return EnsembleMeasurement(self.config, out, self.realizations + other.realizations)
+
+    def save(self, path: str | Path, meta: dict | None = None) -> None:
+        with atomic_output(path) as tmp:
+            with h5py.File(tmp, "w") as f:
+                f.attrs["format"] = "granstat.measurement"
+                f.attrs["format_version"] = 1
+                f.attrs["config"] = json.dumps(self.config.to_dict(), sort_keys=True)
+                f.attrs["meta"] = json.dumps(meta or {}, sort_keys=True)
+                f.attrs["realizations"] = self.realizations
+                for k, v in self.data.items():
+                    if isinstance(v, np.ndarray):
+                        g = f.create_group(k)
+                        g.attrs["kind"] = "samples"
+                        g.create_dataset("samples", data=v)
+                        continue
+                    g = f.create_group(k)
+                    g.attrs["kind"] = type(v).__name__
+                    for name, arr in v.to_arrays().items():
+                        g.create_dataset(name, data=arr)
+
+    @classmethod
+    def load(cls, path: str | Path) -> EnsembleMeasurement:
+        path = Path(path)
+        try:
+            f = h5py.File(path, "r")
+        except OSError as exc:
+            raise ValueError(f"{path}: not a readable measurement file: {exc}") from None
+        with f:
+            if f.attrs.get("format") != "granstat.measurement":
+                raise ValueError(f"{path}: not a granstat.measurement file")
+            cfg = AnalysisConfig.from_dict(json.loads(f.attrs["config"]))
+            data = {}
+            for k, g in f.items():
+                kind = g.attrs["kind"]
+                arrays = {n: g[n][()] for n in g}
+                if kind == "samples":
+                    data[k] = arrays["samples"]
+                elif kind == "Histogram":
+                    data[k] = Histogram.from_arrays(arrays)
+                else:
+                    data[k] = Means.from_arrays(arrays)
+            return cls(cfg, data, int(f.attrs["realizations"]))
+
+    @staticmethod
+    def meta(path: str | Path) -> dict:
+        with h5py.File(path, "r") as f:
+            return json.loads(f.attrs["meta"])
