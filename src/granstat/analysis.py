@@ -188,11 +188,12 @@ class ContactNetwork:
         keep = ~self.intralayer(rule)
         return np.bincount(self._lower[keep], minlength=p.n)
 
-    @cached_property
-    def n_below(self) -> np.ndarray:
-        """n_b: contacts from below, the wall included (every contact counted)."""
+    def n_below(self, rule: str = "none") -> np.ndarray:
+        """n_b: contacts from below, the wall included, intralayer contacts
+        under ``rule`` excluded."""
         p = self._need()
-        nb = np.bincount(self._upper, minlength=p.n)
+        keep = ~self.intralayer(rule)
+        nb = np.bincount(self._upper[keep], minlength=p.n)
         nb[p.wall_particles] += 1
         return nb
 
@@ -363,7 +364,7 @@ class EnsembleMeasurement:
         bulk_p = (z >= lo) & (z < hi)
         nc_bulk = np.minimum(net.n_above(c.nc_rule_bulk), MAX_NC)
         nc_bottom = np.minimum(net.n_above(c.nc_rule_bottom), MAX_NC)
-        nb = np.minimum(net.n_below, MAX_NC)
+        nb = np.minimum(net.n_below("none"), MAX_NC)
         d["w_bulk"].add_realization(w[bulk_p], nc_bulk[bulk_p])
         bottom = net.is_bottom
         wb = net.weights[bottom]

@@ -117,7 +117,7 @@ class PackingParams:
     """Steps between static checks."""
     settle_ke: float = 1e-5
     """``fire`` protocol: KE per particle below which the deposit counts as settled."""
-    max_steps: int = 3_000_000
+    max_steps: int = 10_000_000
     """Step cap; a run that is not static by then raises :class:`PackingError`."""
     fire_alpha0: float = 0.1
     fire_f_inc: float = 1.1
@@ -637,3 +637,76 @@ def net_force_residual(packing: Packing) -> np.ndarray:
     np.add.at(f, j, -packing.contact_force)
     np.add.at(f[:, 1], packing.wall_particles, packing.wall_force)
     return np.hypot(f[:, 0], f[:, 1]) / (packing.mass * units.GRAVITY)
+
+
+# ----------------------------------------------------------------------------
+# Low-level access for tests and users: forces, fixed-length MD, energy
+# ----------------------------------------------------------------------------
+
+def _prepare(position: np.ndarray, radius: np.ndarray, params: PackingParams):
+    x = np.ascontiguousarray(position[:, 0], dtype=np.float64).copy()
+    z = np.ascontiguousarray(position[:, 1], dtype=np.float64).copy()
+    radius = np.ascontiguousarray(radius, dtype=np.float64)
+    mass = np.asarray(units.mass_of_radius(radius), dtype=np.float64)
+    kn_wall = np.asarray(units.hertz_prefactor(params.e_star, radius), dtype=np.float64)
+    n = radius.size
+    cap = max(64, 32 * n)
+    nb = (np.zeros(n + 1, np.int64), np.zeros(cap, np.int64), np.zeros(cap), np.zeros(cap), np.zeros(cap))
+    return x, z, radius, mass, kn_wall, nb
+
+
+def compute_forces(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray, params: PackingParams,
+                   damping: bool = True) -> np.ndarray:
+    """Total force (contacts, wall, gravity) on each particle, shape (N, 2),
+    exactly as the MD kernel computes it."""
+    x, z, radius, mass, kn_wall, (s, j, sh, sr, kn) = _prepare(position, radius, params)
+    xr, zr = np.empty_like(x), np.empty_like(z)
+    if _build_neighbors(x, z, radius, params.width, params.skin, s, j, sh, sr, kn, params.e_star, xr, zr) < 0:
+        raise RuntimeError("neighbour list overflow")
+    vx = np.ascontiguousarray(velocity[:, 0], dtype=np.float64)
+    vz = np.ascontiguousarray(velocity[:, 1], dtype=np.float64)
+    fx, fz = np.zeros_like(x), np.zeros_like(z)
+    _forces(x, z, vx, vz, radius, mass, kn_wall, s, j, sh, sr, kn, params.damping_time if damping else 0.0, fx, fz)
+    return np.column_stack([fx, fz])
+
+
+def simulate(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray, params: PackingParams,
+             steps: int, dt: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Run ``steps`` steps of the MD kernel (velocity Verlet, the packing's
+    forces, damping from ``params``) from the given state; returns the final
+    (position, velocity).  Raises :class:`PackingError` if the state blows up."""
+    x, z, radius, mass, kn_wall, (s, j, sh, sr, kn) = _prepare(position, radius, params)
+    vx = np.ascontiguousarray(velocity[:, 0], dtype=np.float64).copy()
+    vz = np.ascontiguousarray(velocity[:, 1], dtype=np.float64).copy()
+    dt = params.dt if dt is None else float(dt)
+    fstate = np.array([dt, 0.0, np.inf, np.inf])
+    istate = np.zeros(6, dtype=np.int64)
+    fire_par = np.zeros(5)
+    status = _run_kernel(x, z, vx, vz, radius, mass, kn_wall, params.e_star, params.width, params.skin,
+                         params.damping_time, dt, dt, False, 0.0, -1.0, -1.0, 1, max(1, steps), int(steps),
+                         1e12, s, j, sh, sr, kn, fstate, istate, fire_par)
+    if status not in (_STEP_CAP, _STATIC):
+        raise PackingError(f"simulation {_STATUS_TEXT.get(status, 'failed')} after {istate[0]} steps")
+    return np.column_stack([x, z]), np.column_stack([vx, vz])
+
+
+def total_energy(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray, params: PackingParams) -> float:
+    """Kinetic + gravitational + elastic energy; the elastic energy of a Hertz
+    contact is ``(2/5) k_n delta^{5/2}``."""
+    mass = units.mass_of_radius(radius)
+    ke = 0.5 * np.sum(mass * np.sum(velocity**2, axis=1))
+    pe = np.sum(mass * units.GRAVITY * position[:, 1])
+    x = position[:, 0] % params.width
+    cp, _ = _contacts(x, np.ascontiguousarray(position[:, 1]), np.ascontiguousarray(radius), params.e_star,
+                      params.width)
+    el = 0.0
+    if cp.size:
+        i, j = cp[:, 0], cp[:, 1]
+        dx = x[j] - x[i]
+        dx -= params.width * np.round(dx / params.width)
+        d = np.hypot(dx, position[j, 1] - position[i, 1])
+        delta = radius[i] + radius[j] - d
+        el += np.sum(0.4 * units.hertz_prefactor(params.e_star, units.reduced_radius(radius[i], radius[j])) * delta**2.5)
+    dw = np.maximum(radius - position[:, 1], 0.0)
+    el += np.sum(0.4 * units.hertz_prefactor(params.e_star, radius) * dw**2.5)
+    return float(ke + pe + el)

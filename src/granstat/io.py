@@ -103,9 +103,10 @@ def _open(path: Path) -> h5py.File:
         f = h5py.File(path, "r")
     except OSError as exc:
         raise FormatError(f"{path}: not a readable HDF5 file (truncated or foreign?): {exc}") from None
-    if f.attrs.get("format") != FORMAT:
+    fmt = f.attrs.get("format")
+    if fmt != FORMAT:
         f.close()
-        raise FormatError(f"{path}: not a {FORMAT} file (format attribute {f.attrs.get('format')!r})")
+        raise FormatError(f"{path}: not a {FORMAT} file (format attribute {fmt!r})")
     if int(f.attrs.get("format_version", -1)) != FORMAT_VERSION:
         fv = f.attrs.get("format_version")
         f.close()
@@ -160,3 +161,55 @@ def read_inventory(path: str | os.PathLike) -> list[dict]:
             row.update({k: (v.item() if hasattr(v, "item") else v) for k, v in g.attrs.items()})
             out.append(row)
         return out
+
+
+# ----------------------------------------------------------------------------
+# q-model results (``granstat.qmodel`` format_version 1)
+# ----------------------------------------------------------------------------
+
+_QMODEL_ARRAYS = ("w_edges", "qw_edges", "w_hist", "qw_hist", "w2", "qw2", "total", "rho_counts")
+
+
+def write_qmodel(path: str | os.PathLike, result) -> None:
+    """Write a :class:`~granstat.qmodel.QModelResult` to HDF5 (``.h5``) or, for
+    ``.csv``, its per-layer table (depth, <w^2> and error, <(qw)^2>, rho_k)."""
+    path = Path(path)
+    if path.suffix == ".csv":
+        import pandas as pd
+
+        w2, err = result.w2_mean()
+        table = {"depth": result.depth, "w2": w2, "w2_err": err, "qw2": result.qw2.mean(axis=0),
+                 "mean_W": result.total.mean(axis=0) / result.sites}
+        counts = result.rho_counts
+        norm = np.maximum(counts.sum(axis=1, keepdims=True), 1)
+        for k in range(counts.shape[1]):
+            table[f"rho_{k}"] = counts[:, k] / norm[:, 0]
+        with atomic_output(path) as tmp:
+            pd.DataFrame(table).to_csv(tmp, index=False)
+        return
+    with atomic_output(path) as tmp:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = "granstat.qmodel"
+            f.attrs["format_version"] = 1
+            f.attrs["granstat_version"] = version()
+            f.attrs["model"] = json.dumps({"lattice": result.lattice, "injection": bool(result.injection),
+                                           "p": result.p, "p_bottom": result.p_bottom, "sites": result.sites})
+            for k in _QMODEL_ARRAYS:
+                f.create_dataset(k, data=getattr(result, k))
+
+
+def read_qmodel(path: str | os.PathLike):
+    """Read a q-model HDF5 file written by :func:`write_qmodel`."""
+    from .qmodel import QModelResult
+
+    path = Path(path)
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise FormatError(f"{path}: not a readable HDF5 file: {exc}") from None
+    with f:
+        if f.attrs.get("format") != "granstat.qmodel":
+            raise FormatError(f"{path}: not a granstat.qmodel file")
+        m = json.loads(f.attrs["model"])
+        arrays = {k: f[k][()] for k in _QMODEL_ARRAYS}
+    return QModelResult(m["lattice"], m["injection"], m["p"], m["p_bottom"], m["sites"], **arrays)

@@ -33,7 +33,8 @@ def pfz_from_pf(fz: np.ndarray, pf: Callable[[np.ndarray], np.ndarray] | tuple[n
             if z <= 0:
                 out[k] = np.inf
                 continue
-            val, _ = integrate.quad(lambda u: pf(np.array(z * np.cosh(u)))[()], 0.0, np.inf, limit=200)
+            with np.errstate(over="ignore"):  # cosh(u) overflows to inf, where P(inf) = 0
+                val, _ = integrate.quad(lambda u: pf(np.array(z * np.cosh(u)))[()], 0.0, np.inf, limit=200)
             out[k] = 2.0 / np.pi * val
         return out
     edges, dens = (np.asarray(a, dtype=np.float64) for a in pf)

@@ -1,0 +1,196 @@
+"""Force-network analysis on hand-built packings with known answers, and on
+engine packings (weights from above equal weights from below)."""
+
+import numpy as np
+import pytest
+
+from granstat import units
+from granstat.analysis import AnalysisConfig, ContactNetwork, EnsembleMeasurement
+from granstat.engine import Packing
+from granstat.stats import Histogram
+from granstat.wallforces import estimate_from_wall_forces
+
+
+def _packing(position, radius, pairs, forces, wall, wall_force, width):
+    position = np.asarray(position, float)
+    radius = np.asarray(radius, float)
+    return Packing(position=position, radius=radius, mass=np.asarray(units.mass_of_radius(radius)),
+                   contact_pairs=np.asarray(pairs, np.int32).reshape(-1, 2),
+                   contact_force=np.asarray(forces, float).reshape(-1, 2),
+                   wall_particles=np.asarray(wall, np.int32), wall_force=np.asarray(wall_force, float),
+                   attrs={"width": width, "seed": 0})
+
+
+def _hertz_contacts(position, radius, width):
+    """Every overlapping pair with a Hertz force (geometry tests need positive forces)."""
+    e_star = units.effective_modulus(1e-3)
+    pairs, forces = [], []
+    n = len(radius)
+    for i in range(n):
+        for j in range(i + 1, n):
+            dx = position[j, 0] - position[i, 0]
+            dx -= width * np.round(dx / width)
+            dz = position[j, 1] - position[i, 1]
+            d = np.hypot(dx, dz)
+            delta = radius[i] + radius[j] - d
+            if delta > 0:
+                fn = units.hertz_force(delta, units.reduced_radius(radius[i], radius[j]), e_star)
+                pairs.append((i, j))
+                forces.append((-fn * dx / d, -fn * dz / d))
+    return pairs, forces
+
+
+def triangular_lattice(rows=6, cols=8, spacing=0.999):
+    width = cols * spacing
+    pos, rad = [], []
+    for r in range(rows):
+        for c in range(cols):
+            pos.append(((c + 0.5 * (r % 2)) * spacing, 0.4995 + r * spacing * np.sqrt(3) / 2))
+            rad.append(0.5)
+    pos = np.array(pos)
+    rad = np.array(rad)
+    pairs, forces = _hertz_contacts(pos, rad, width)
+    wall = np.flatnonzero(pos[:, 1] < rad)
+    return _packing(pos, rad, pairs, forces, wall, np.ones(wall.size), width), rows, cols
+
+
+def test_triangular_lattice_has_two_contacts_above_and_below():
+    pk, rows, cols = triangular_lattice()
+    net = ContactNetwork(intralayer_angle=20).compute(pk)
+    row = np.round((pk.position[:, 1] - 0.4995) / (0.999 * np.sqrt(3) / 2)).astype(int)
+    nc = net.n_above("angle")
+    nb = net.n_below("angle")
+    inner = (row > 0) & (row < rows - 1)
+    assert np.all(nc[inner] == 2) and np.all(nb[inner] == 2)
+    bottom = row == 0
+    assert np.all(net.is_bottom == bottom)
+    assert np.all(nc[bottom] == 2)
+    assert np.all(nb[bottom] == 1)  # the wall
+    assert np.all(nc[row == rows - 1] == 0)
+    # layer-to-layer forces sit at pi/3 and 2 pi/3
+    l2l = net.layer_to_layer("angle")
+    assert l2l.sum() == 2 * cols
+    np.testing.assert_allclose(np.sort(np.unique(np.round(net.angle[l2l], 6))), [np.pi / 3, 2 * np.pi / 3], atol=1e-6)
+    # intralayer contacts are the horizontal ones: both rules agree at the bottom
+    bottom_pairs = bottom[net.lower] & bottom[net.upper]
+    assert np.array_equal(net.intralayer("topological"), bottom_pairs)
+    assert np.array_equal(net.intralayer("angle") & bottom[net.lower], bottom_pairs)
+    # without any exclusion the horizontal neighbours count as above or below
+    assert np.any(net.n_above("none")[inner] > 2)
+
+
+def single_column(n=5):
+    pos = np.array([[2.0, 0.5 + k * 0.999] for k in range(n)])
+    rad = np.full(n, 0.5)
+    m = units.mass_of_radius(rad)
+    pairs = [(k, k + 1) for k in range(n - 1)]
+    # force on the lower particle k by k+1: the weight of everything above, downward
+    forces = [(0.0, -m[k + 1:].sum()) for k in range(n - 1)]
+    return _packing(pos, rad, pairs, forces, [0], [m.sum()], 4.0)
+
+
+def test_single_column_weights_and_counts():
+    pk = single_column(5)
+    net = ContactNetwork().compute(pk)
+    np.testing.assert_allclose(net.weights, [5, 4, 3, 2, 1])
+    np.testing.assert_allclose(net.weights_from_below, net.weights)
+    np.testing.assert_array_equal(net.n_above(), [1, 1, 1, 1, 0])
+    np.testing.assert_array_equal(net.n_below(), [1, 1, 1, 1, 1])
+    np.testing.assert_allclose(net.angle, np.pi / 2)
+    np.testing.assert_allclose(net.force_z, net.force)
+
+
+def test_particle_with_one_contact_at_45_degrees():
+    r = 0.5
+    pos = np.array([[1.0, 0.5], [1.0 + 0.999 / np.sqrt(2), 0.5 + 0.999 / np.sqrt(2)]])
+    f = 3.0
+    # force on 0 by 1 points from 1 to 0
+    pk = _packing(pos, [r, r], [(0, 1)], [(-f / np.sqrt(2), -f / np.sqrt(2))], [0], [1 + f / np.sqrt(2)], 6.0)
+    net = ContactNetwork().compute(pk)
+    assert net.angle[0] == pytest.approx(np.pi / 4)
+    assert net.force[0] == pytest.approx(f)
+    assert net.force_z[0] == pytest.approx(f * np.sin(np.pi / 4))
+    np.testing.assert_allclose(net.weights, [1 + f / np.sqrt(2), 1.0])
+    np.testing.assert_array_equal(net.n_above(), [1, 0])
+    # mirror image: the angle is pi - pi/4
+    pos2 = pos.copy()
+    pos2[1, 0] = 1.0 - 0.999 / np.sqrt(2)
+    pk2 = _packing(pos2, [r, r], [(0, 1)], [(f / np.sqrt(2), -f / np.sqrt(2))], [0], [1.0], 6.0)
+    assert ContactNetwork().compute(pk2).angle[0] == pytest.approx(3 * np.pi / 4)
+
+
+def test_weights_from_above_equal_weights_from_below_in_engine_packings(small_packings):
+    for pk in small_packings:
+        net = ContactNetwork().compute(pk)
+        np.testing.assert_allclose(net.weights, net.weights_from_below, atol=1e-4 * pk.mass.max())
+        assert np.all(net.n_below() >= 1)  # every static particle rests on something
+
+
+def test_slice_rescaling_gives_unit_mean(small_packings):
+    m = EnsembleMeasurement().compute(small_packings)
+    for name in ("w_bottom",):
+        h = m.data[name]
+        dens, _ = h.density(h.total().sum())
+        assert np.sum(dens.sum(axis=0) * h.centers * h.widths) == pytest.approx(1.0, abs=0.02)
+
+
+def _assert_same(a, b):
+    for k, v in a.data.items():
+        o = b.data[k]
+        if isinstance(v, np.ndarray):
+            np.testing.assert_array_equal(np.sort(v, axis=0), np.sort(o, axis=0))
+        elif isinstance(v, Histogram):
+            np.testing.assert_array_equal(v.counts, o.counts)
+            np.testing.assert_array_equal(v.outside, o.outside)
+            np.testing.assert_allclose(v.counts_sq, o.counts_sq, rtol=0, atol=0)
+            assert v.realizations == o.realizations
+        else:
+            np.testing.assert_allclose(v.total, o.total, rtol=1e-12)
+            np.testing.assert_allclose(v.total_sq, o.total_sq, rtol=1e-12)
+            np.testing.assert_array_equal(v.n, o.n)
+
+
+def test_merge_is_exact(small_packings, tmp_path):
+    whole = EnsembleMeasurement().compute(small_packings)
+    a = EnsembleMeasurement().compute(small_packings[:1])
+    b = EnsembleMeasurement().compute(small_packings[1:])
+    _assert_same(whole, a.merge(b))
+    # and survives a save / load round trip
+    a.save(tmp_path / "a.h5")
+    _assert_same(a, EnsembleMeasurement.load(tmp_path / "a.h5"))
+    with pytest.raises(ValueError, match="different analysis configs"):
+        a.merge(EnsembleMeasurement(AnalysisConfig(intralayer_angle=30)))
+
+
+def test_bad_analysis_config_names_the_key():
+    with pytest.raises(ValueError, match="nc_rule_bottom"):
+        AnalysisConfig(nc_rule_bottom="sideways")
+    with pytest.raises(ValueError, match="frobnicate"):
+        AnalysisConfig.from_dict({"frobnicate": 1})
+
+
+def test_top_surface_of_a_flat_layer():
+    pk, rows, cols = triangular_lattice(rows=4, cols=8)
+    top = ContactNetwork().compute(pk).top_surface
+    assert top == pytest.approx(0.4995 + 3 * 0.999 * np.sqrt(3) / 2, abs=1e-9)
+
+
+def test_wall_force_estimator_recovers_a_known_mixture():
+    """rho_0 delta(w) + rho_1 Exp(1) + rho_2 Gamma(2, 1/2) + rho_3 Gamma(3, 1/2): mean 1,
+    P_1(0) = 1, and P_{n_c}(w) ~ w^{n_c - 1} at small w as in Eq. (pncscaling)."""
+    rng = np.random.default_rng(42)
+    n = 400_000
+    rho = np.array([0.1, 0.4, 0.3, 0.2])
+    kind = rng.choice(4, size=n, p=rho)
+    w = np.zeros(n)
+    w[kind == 1] = rng.exponential(1.0, (kind == 1).sum())
+    w[kind == 2] = rng.gamma(2.0, 0.5, (kind == 2).sum())
+    w[kind == 3] = rng.gamma(3.0, 0.5, (kind == 3).sum())
+    est = estimate_from_wall_forces(w * 7.3, p1_zero=1.0)  # units do not matter
+    assert est.rho0 == pytest.approx(0.1, abs=0.01)
+    assert est.rho1 == pytest.approx(0.4, abs=0.02)
+    # the tail rate: a pure exponential sample (rate 1 in units of its mean)
+    pure = estimate_from_wall_forces(rng.exponential(3.0, n))
+    assert pure.gamma == pytest.approx(1.0, abs=max(3 * pure.gamma_err, 0.03))
+    with pytest.raises(ValueError, match="at least 10"):
+        estimate_from_wall_forces(np.ones(3))

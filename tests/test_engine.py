@@ -1,0 +1,152 @@
+"""Physics of the packing engine (Sec. II-A): Hertz law, conservation laws,
+periodicity, static force balance, determinism, parameter validation."""
+
+import numpy as np
+import pytest
+
+from granstat import units
+from granstat.engine import (PackingError, PackingParams, compute_forces, make_packing, net_force_residual,
+                             simulate, total_energy)
+
+
+def test_effective_modulus_gives_the_stated_deformation():
+    for deformation in (1e-3, 1e-4):
+        e_star = units.effective_modulus(deformation)
+        # a mean particle (r = 0.5, m g = 1) on the wall: R_eff = r
+        assert units.hertz_force(deformation, 0.5, e_star) == pytest.approx(1.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("delta", [1e-4, 3e-3, 2e-2])
+def test_pair_force_is_hertz_law(delta):
+    params = PackingParams(n=2, width=10.0)
+    r = np.array([0.45, 0.55])
+    pos = np.array([[3.0, 20.0], [3.0 + r.sum() - delta, 20.0]])
+    f = compute_forces(pos, np.zeros((2, 2)), r, params)
+    expected = units.hertz_force(delta, units.reduced_radius(r[0], r[1]), params.e_star)
+    mass = units.mass_of_radius(r)
+    # horizontal: equal and opposite Hertz forces; vertical: gravity only
+    assert f[0, 0] == pytest.approx(-expected, rel=1e-12)
+    assert f[1, 0] == pytest.approx(expected, rel=1e-12)
+    np.testing.assert_allclose(f[:, 1], -mass, rtol=1e-12)
+
+
+def test_damping_acts_only_while_overlapping_and_never_attracts():
+    params = PackingParams(n=2, width=10.0, damping_ratio=0.5)
+    r = np.array([0.5, 0.5])
+    apart = np.array([[3.0, 20.0], [4.01, 20.0]])
+    v = np.array([[1.0, 0.0], [-1.0, 0.0]])  # approaching fast
+    assert np.allclose(compute_forces(apart, v, r, params)[:, 0], 0.0)
+    touching = np.array([[3.0, 20.0], [4.0 - 1e-6, 20.0]])
+    separating = -v * 100.0  # large separation speed: damping would make F < 0
+    f = compute_forces(touching, separating, r, params)
+    assert np.allclose(f[:, 0], 0.0)  # clipped at zero, not attractive
+
+
+def test_particle_resting_on_the_wall_deforms_by_deformation():
+    for deformation in (1e-3, 1e-4):
+        params = PackingParams(n=1, width=6.0, r_min=0.5, r_max=0.5, deformation=deformation)
+        pk = make_packing(params, seed=1)
+        delta = 0.5 - pk.position[0, 1]
+        assert delta == pytest.approx(deformation, rel=1e-4)
+        assert pk.wall_force[0] == pytest.approx(1.0, rel=1e-4)
+
+
+def _collision(dt: float):
+    params = PackingParams(n=2, width=20.0, damping_ratio=0.0)
+    r = np.array([0.45, 0.55])
+    pos = np.array([[5.0, 50.0], [6.2, 50.0]])
+    vel = np.array([[1.0, 0.0], [-1.0, 0.0]])
+    e0 = total_energy(pos, vel, r, params)
+    steps = int(round(0.6 / dt))
+    energies = []
+    p, v = pos, vel
+    chunk = max(1, steps // 60)
+    for _ in range(60):
+        p, v = simulate(p, v, r, params, chunk, dt=dt)
+        energies.append(total_energy(p, v, r, params))
+    return e0, np.array(energies), v
+
+
+def test_undamped_collision_conserves_energy_and_error_scales_as_dt_squared():
+    dt = 2e-4
+    e0, e1, v1 = _collision(dt)
+    _, e2, _ = _collision(dt / 2)
+    err1 = np.max(np.abs(e1 - e0)) / abs(e0)
+    err2 = np.max(np.abs(e2 - e0)) / abs(e0)
+    assert err1 < 1e-6  # stated tolerance: relative energy error below 1e-6 at dt = 2e-4
+    # velocity Verlet: halving dt divides the energy error by ~4
+    assert 3.0 < err1 / err2 < 5.0
+    # elastic head-on collision: the particles bounce back
+    assert v1[0, 0] < 0 < v1[1, 0]
+
+
+def test_pair_across_the_periodic_boundary_feels_the_same_force():
+    params = PackingParams(n=2, width=8.0)
+    r = np.array([0.5, 0.42])
+    delta = 5e-3
+    d = r.sum() - delta
+    inside = np.array([[3.0, 10.0], [3.0 + 0.6 * d, 10.0 + 0.8 * d]])
+    across = np.array([[params.width - 0.1, 10.0], [(params.width - 0.1 + 0.6 * d) % params.width, 10.0 + 0.8 * d]])
+    f_in = compute_forces(inside, np.zeros((2, 2)), r, params)
+    f_across = compute_forces(across, np.zeros((2, 2)), r, params)
+    np.testing.assert_allclose(f_across, f_in, rtol=1e-12, atol=1e-12)
+    assert abs(f_in[1, 0]) > 1.0  # the contact is really there
+
+
+def test_x_momentum_is_conserved():
+    params = PackingParams(n=60, width=8.0)
+    rng = np.random.default_rng(3)
+    from granstat.engine import initial_gas
+
+    pos, vel, r = initial_gas(params, rng)
+    vel[:, 0] += 0.3  # a drift: periodic x and a frictionless floor never remove it
+    m = units.mass_of_radius(r)
+    p0 = np.sum(m * vel[:, 0])
+    _, v = simulate(pos, vel, r, params, 20000)
+    assert np.sum(m * v[:, 0]) == pytest.approx(p0, rel=1e-10, abs=1e-10)
+
+
+@pytest.mark.parametrize("protocol", ["fire", "md"])
+def test_small_packing_is_static_and_its_stored_forces_balance(protocol):
+    params = PackingParams(n=150, width=8.0, protocol=protocol)
+    pk = make_packing(params, seed=11)
+    assert pk.attrs["kinetic_energy_per_particle"] < params.ke_tol
+    residual = net_force_residual(pk)
+    assert residual.max() < 1e-4
+    # every particle is accounted for and the wall carries the whole weight
+    assert np.sum(pk.wall_force) == pytest.approx(np.sum(pk.mass), rel=1e-4)
+    assert np.all(pk.contact_pairs[:, 0] < pk.contact_pairs[:, 1])
+    assert np.all((pk.position[:, 0] >= 0) & (pk.position[:, 0] < params.width))
+
+
+def test_same_seed_gives_identical_arrays(small_params, small_packing):
+    again = make_packing(small_params, seed=7)
+    for key in ("position", "radius", "contact_pairs", "contact_force", "wall_particles", "wall_force"):
+        np.testing.assert_array_equal(getattr(again, key), getattr(small_packing, key))
+    other = make_packing(small_params, seed=8)
+    assert not np.array_equal(other.position, small_packing.position)
+
+
+def test_step_cap_raises_with_label_and_residual():
+    params = PackingParams(n=150, width=8.0, protocol="md", max_steps=2000)
+    with pytest.raises(PackingError, match=r"amorphous/00003.*residual"):
+        make_packing(params, seed=1, label="amorphous/00003")
+
+
+def test_blow_up_raises_instead_of_returning():
+    params = PackingParams(n=150, width=8.0, protocol="md", gas_speed=500.0)
+    with pytest.raises(PackingError, match="blew up"):
+        make_packing(params, seed=1)
+
+
+@pytest.mark.parametrize("kwargs, key", [
+    (dict(r_min=0.6, r_max=0.4), "r_min"),
+    (dict(n=0), "n"),
+    (dict(n=-5), "n"),
+    (dict(width=2.0), "width"),
+    (dict(protocol="verlet"), "protocol"),
+    (dict(deformation=-1e-3), "deformation"),
+])
+def test_bad_parameters_name_the_key(kwargs, key):
+    with pytest.raises(ValueError, match=f"'{key}'"):
+        PackingParams(**kwargs)
