@@ -145,16 +145,18 @@ def _assert_same(a, b):
             np.testing.assert_allclose(v.counts_sq, o.counts_sq, rtol=0, atol=0)
             assert v.realizations == o.realizations
         else:
-            np.testing.assert_allclose(v.total, o.total, rtol=1e-12)
-            np.testing.assert_allclose(v.total_sq, o.total_sq, rtol=1e-12)
-            np.testing.assert_array_equal(v.n, o.n)
+            np.testing.assert_array_equal(v.values, o.values)
+            np.testing.assert_array_equal(v.index, o.index)
+            np.testing.assert_array_equal(v.mean()[0], o.mean()[0])
 
 
 def test_merge_is_exact(small_packings, tmp_path):
-    whole = EnsembleMeasurement().compute(small_packings)
-    a = EnsembleMeasurement().compute(small_packings[:1])
-    b = EnsembleMeasurement().compute(small_packings[1:])
+    indexed = list(enumerate(small_packings))
+    whole = EnsembleMeasurement().compute(indexed)
+    a = EnsembleMeasurement().compute(indexed[:1])
+    b = EnsembleMeasurement().compute(indexed[1:])
     _assert_same(whole, a.merge(b))
+    _assert_same(whole, b.merge(a))  # merge order does not matter either
     # and survives a save / load round trip
     a.save(tmp_path / "a.h5")
     _assert_same(a, EnsembleMeasurement.load(tmp_path / "a.h5"))

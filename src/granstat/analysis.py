@@ -88,6 +88,7 @@ class ContactNetwork:
         with np.errstate(invalid="ignore", divide="ignore"):
             along = np.where(dist > 0, (p.radius[a] - 0.5 * overlap) / dist, 0.5)
         self._contact_height = pos[a, 1] + along * dz
+        self._overlap = overlap
         n = p.n
         self._is_bottom = np.zeros(n, bool)
         self._is_bottom[p.wall_particles] = True
@@ -130,6 +131,12 @@ class ContactNetwork:
         """phi in [0, pi]: angle of the lower-to-upper line with the horizontal (Sec. II-C)."""
         self._need()
         return self._phi
+
+    @property
+    def overlap(self) -> np.ndarray:
+        """delta = r_i + r_j - |x_j - x_i| per contact (the deformation, in d)."""
+        self._need()
+        return self._overlap
 
     @property
     def contact_height(self) -> np.ndarray:
@@ -250,6 +257,11 @@ class AnalysisConfig:
             name, _, ang = v.partition(":")
             if name not in NC_RULES or (ang and name != "angle"):
                 raise ValueError(f"analysis.rule_variants: bad entry {v!r} (use 'none', 'topological' or 'angle:DEG')")
+        needed = [f"angle:{self.intralayer_angle:g}" if r == "angle" else r
+                  for r in (self.nc_rule_bulk, self.nc_rule_bottom)]
+        missing = tuple(r for r in needed if r not in self.rule_variants)
+        if missing:
+            object.__setattr__(self, "rule_variants", self.rule_variants + tuple(dict.fromkeys(missing)))
         if not self.bulk[0] < self.bulk[1]:
             raise ValueError(f"analysis.bulk: lower bound must be below upper bound, got {self.bulk}")
 
@@ -270,6 +282,12 @@ class AnalysisConfig:
 
     def to_dict(self) -> dict:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+
+    def variant_index(self, rule: str) -> int:
+        """Index in ``rule_variants`` of a configured rule ("angle" means this
+        config's ``intralayer_angle``)."""
+        key = f"angle:{self.intralayer_angle:g}" if rule == "angle" else rule
+        return self.rule_variants.index(key)
 
     def slice_name(self, lo: float, hi: float) -> str:
         return f"h{lo:g}-{hi:g}"
@@ -320,20 +338,25 @@ class EnsembleMeasurement:
             "top_surface": Means.empty((1,)),
             "fz_mean_bulk": Means.empty((1,)), "fz_mean_l2l": Means.empty((1,)),
             "coordination_bulk": Means.empty((1,)),
+            "max_overlap": Means.empty((1,)), "max_wall_overlap": Means.empty((1,)),
             "scatter_bulk": np.zeros((0, 2)), "scatter_l2l": np.zeros((0, 2)),
+            "bottom_weights": np.zeros((0, 2)),  # (w, n_c) of every bottom particle
         }
         for lo, hi in c.extra_weight_slices:
             d["w_" + c.slice_name(lo, hi)] = Histogram.empty(w_edges, (k,))
         return d
 
     # ------------------------------------------------------------------
-    def compute(self, packings: Iterable[Packing]) -> EnsembleMeasurement:
-        """Measure every packing of ``packings`` and accumulate."""
-        for pk in packings:
-            self._add(pk)
+    def compute(self, packings: Iterable[Packing | tuple[int, Packing]]) -> EnsembleMeasurement:
+        """Measure and accumulate every packing; items are packings or
+        ``(realization index, packing)`` pairs (as :func:`granstat.io.read_packings`
+        yields them).  Without an index, realizations are numbered in order."""
+        for item in packings:
+            index, pk = item if isinstance(item, tuple) else (self.realizations, item)
+            self._add(pk, int(index))
         return self
 
-    def _add(self, pk: Packing) -> None:
+    def _add(self, pk: Packing, index: int) -> None:
         c = self.config
         d = self.data
         net = ContactNetwork(c.intralayer_angle).compute(pk)
@@ -357,8 +380,8 @@ class EnsembleMeasurement:
         d["fz_l2l_log"].add_realization(fz_l2l)
         d["phi_bulk"].add_realization(net.angle[bulk_c])
         d["phi_l2l"].add_realization(net.angle[l2l])
-        d["fz_mean_bulk"].add_realization([fz[bulk_c].mean() if bulk_c.any() else np.nan])
-        d["fz_mean_l2l"].add_realization([fz_l2l.mean() if fz_l2l.size else np.nan])
+        d["fz_mean_bulk"].add_realization([fz[bulk_c].mean() if bulk_c.any() else np.nan], index)
+        d["fz_mean_l2l"].add_realization([fz_l2l.mean() if fz_l2l.size else np.nan], index)
         # --- weights, rescaled per slice by particle centre ---
         w, sp = _slice_rescale(net.weights, z, ns)
         bulk_p = (z >= lo) & (z < hi)
@@ -369,6 +392,8 @@ class EnsembleMeasurement:
         bottom = net.is_bottom
         wb = net.weights[bottom]
         d["w_bottom"].add_realization(wb / wb.mean() if wb.size else wb, nc_bottom[bottom])
+        if wb.size:
+            d["bottom_weights"] = np.vstack([d["bottom_weights"], np.column_stack([wb / wb.mean(), nc_bottom[bottom]])])
         for slo, shi in c.extra_weight_slices:
             sel = (z >= slo) & (z < shi)
             ws = net.weights[sel]
@@ -377,7 +402,7 @@ class EnsembleMeasurement:
         k = MAX_NC + 1
         d["w_bulk_ncnb"].add_realization(w[bulk_p], nc_all[bulk_p] * k + nb[bulk_p])
         d["ncnb_bulk"].add_realization(nb[bulk_p], nc_all[bulk_p])
-        d["coordination_bulk"].add_realization([np.mean(nc_all[bulk_p] + nb[bulk_p])])
+        d["coordination_bulk"].add_realization([np.mean(nc_all[bulk_p] + nb[bulk_p])], index)
         # --- sorted angles of the contacts from above, bulk particles (Fig. 8) ---
         keep = ~net.intralayer(c.nc_rule_bulk)
         low = net.lower[keep]
@@ -409,10 +434,13 @@ class EnsembleMeasurement:
             f2 = np.bincount(sc, weights=f * f, minlength=ns) / cnt_c
         w2[cnt_p < 1] = np.nan
         f2[cnt_c < 1] = np.nan
-        d["slice_w2"].add_realization(w2)
-        d["slice_f2"].add_realization(f2)
-        d["slice_particles"].add_realization(cnt_p.astype(float))
-        d["top_surface"].add_realization([net.top_surface])
+        d["slice_w2"].add_realization(w2, index)
+        d["slice_f2"].add_realization(f2, index)
+        d["slice_particles"].add_realization(cnt_p.astype(float), index)
+        d["top_surface"].add_realization([net.top_surface], index)
+        d["max_overlap"].add_realization([net.overlap.max() if net.overlap.size else np.nan], index)
+        dw = pk.radius[pk.wall_particles] - z[pk.wall_particles]
+        d["max_wall_overlap"].add_realization([dw.max() if dw.size else np.nan], index)
         # --- scatter samples (f, phi), deterministic subsample ---
         rng = np.random.default_rng(int(pk.attrs.get("seed", 0)) % (2**63))
         for name, ff, ph in (("scatter_bulk", f[bulk_c], net.angle[bulk_c]), ("scatter_l2l", f_l2l, net.angle[l2l])):

@@ -1,9 +1,10 @@
 """Mergeable statistics: histograms and means over realizations.
 
-Everything measured on a batch of packings is a partial sum that merges
-exactly with the partial sums of another batch (``a.merge(b)`` equals the
-measurement on the union), so batches are measured independently and in
-parallel.  Error bars come from realization-to-realization scatter: each
+Everything measured on a batch of packings merges exactly with the
+measurement of another batch (``a.merge(b)`` equals the measurement on the
+union): histograms are integer counts, per-realization quantities are kept
+row by row, so batches are measured independently and in parallel and the
+result does not depend on the batching.  Error bars come from realization-to-realization scatter: each
 object also accumulates the sum of squares of its per-realization
 contributions.
 """
@@ -113,49 +114,57 @@ class Histogram:
 
 @dataclass
 class Means:
-    """Per-realization values of one or more quantities, accumulated as sums.
+    """Per-realization values of one or more quantities.
 
-    ``add_realization(v)`` with NaN entries skips those slots (e.g. a slice that
-    is empty in this realization).
+    The values are kept (one row per realization, with its realization index)
+    rather than summed, so that a merge is a concatenation and every reduction
+    runs over the rows in realization order: the result is bit-identical
+    whatever the batching.  NaN entries mark slots without data (e.g. a slice
+    that is empty in that realization).
     """
 
-    total: np.ndarray
-    total_sq: np.ndarray
-    n: np.ndarray
+    values: np.ndarray
+    index: np.ndarray
 
     @classmethod
     def empty(cls, shape: tuple[int, ...]) -> Means:
-        return cls(np.zeros(shape), np.zeros(shape), np.zeros(shape, np.int64))
+        return cls(np.zeros((0,) + tuple(shape)), np.zeros(0, np.int64))
 
-    def add_realization(self, values: np.ndarray) -> None:
-        v = np.asarray(values, dtype=np.float64).reshape(self.total.shape)
-        ok = np.isfinite(v)
-        self.total += np.where(ok, v, 0.0)
-        self.total_sq += np.where(ok, v * v, 0.0)
-        self.n += ok
+    def add_realization(self, values: np.ndarray, index: int) -> None:
+        v = np.asarray(values, dtype=np.float64).reshape((1,) + self.values.shape[1:])
+        self.values = np.concatenate([self.values, v])
+        self.index = np.append(self.index, np.int64(index))
 
     def merge(self, other: Means) -> Means:
-        if self.total.shape != other.total.shape:
+        if self.values.shape[1:] != other.values.shape[1:]:
             raise ValueError("cannot merge means of different shapes")
-        return Means(self.total + other.total, self.total_sq + other.total_sq, self.n + other.n)
+        idx = np.concatenate([self.index, other.index])
+        order = np.argsort(idx, kind="stable")
+        return Means(np.concatenate([self.values, other.values])[order], idx[order])
+
+    @property
+    def n(self) -> np.ndarray:
+        return np.isfinite(self.values).sum(axis=0)
 
     def mean(self) -> tuple[np.ndarray, np.ndarray]:
         """Mean over realizations and its standard error (NaN where n < 2)."""
-        n = self.n.astype(np.float64)
+        order = np.argsort(self.index, kind="stable")
+        v = self.values[order]
+        n = np.isfinite(v).sum(axis=0).astype(np.float64)
         with np.errstate(invalid="ignore", divide="ignore"):
-            m = self.total / n
-            var = (self.total_sq / n - m**2) * n / (n - 1)
-            err = np.sqrt(np.maximum(var, 0.0) / n)
-        m[n < 1] = np.nan
-        err[n < 2] = np.nan
+            m = np.nansum(v, axis=0) / n
+            var = np.nansum((v - m) ** 2, axis=0) / (n - 1)
+            err = np.sqrt(var / n)
+        m = np.where(n >= 1, m, np.nan)
+        err = np.where(n >= 2, err, np.nan)
         return m, err
 
     def to_arrays(self) -> dict[str, np.ndarray]:
-        return {"total": self.total, "total_sq": self.total_sq, "n": self.n}
+        return {"values": self.values, "index": self.index}
 
     @classmethod
     def from_arrays(cls, d: dict) -> Means:
-        return cls(np.asarray(d["total"]), np.asarray(d["total_sq"]), np.asarray(d["n"]))
+        return cls(np.asarray(d["values"], dtype=np.float64), np.asarray(d["index"], dtype=np.int64))
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,45 @@
+# The same pipeline, scaled down for CI (a few minutes on 2 cores): width 12 with half the
+# particles keeps the paper's pile height; a few realizations; short q-model runs.
+base_seed: 7
+batch_size: 3
+
+ensembles:
+  amorphous:
+    realizations: 6
+    n: 590
+    r_min: 0.4
+    r_max: 0.6
+    width: 12.0
+    deformation: 1.0e-3
+    protocol: fire
+    nc_rule_bulk: none
+    nc_rule_bottom: angle
+  crystalline:
+    realizations: 3
+    n: 590
+    r_min: 0.49
+    r_max: 0.51
+    width: 12.0
+    deformation: 1.0e-3
+    protocol: fire
+    nc_rule_bulk: angle
+    nc_rule_bottom: angle
+
+engine: {}
+
+analysis:
+  bulk: [10.0, 30.0]
+  extra_weight_slices: [[2.0, 3.0]]
+  intralayer_angle: 20.0
+  nslices: 64
+
+qmodel:
+  fig10: {lattice: 2d3, p: 0.3, p_bottom: 0.9, injection: false, layers: 60, size: 20000, realizations: 1}
+  fig12: {lattice: 3d, layers: 100, size: 64, realizations: 2}
+  fig12_2d: {lattice: 2d, layers: 100, size: 4000, realizations: 2}
+  seed: 12
+
+figures:
+  formats: [pdf, png]
+  scatter_size: 500
+  example_realization: 0

@@ -1,0 +1,352 @@
+"""The paper's figures, panel by panel (Snoeijer et al., PRE 70, 011301 (2004)).
+
+Each ``figNN`` function takes already-loaded inputs (aggregated
+measurements, packings, q-model results) and returns a matplotlib Figure;
+:func:`save` writes it atomically in every requested format.  Conventions as
+in the paper: open circles for bulk data, dots for bottom / layer-to-layer
+data, log axes where the paper uses them, error bars from
+realization-to-realization scatter.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
+from matplotlib.patches import Circle, FancyArrowPatch  # noqa: E402
+
+from . import summary  # noqa: E402
+from .analysis import ContactNetwork, EnsembleMeasurement  # noqa: E402
+from .engine import Packing  # noqa: E402
+from .io import atomic_output  # noqa: E402
+from .qmodel import QModelResult  # noqa: E402
+from .theory import q_model_pw  # noqa: E402
+
+BULK = dict(marker="o", mfc="none", mec="k", color="k", ls="none", ms=4, label="bulk")
+BOTTOM = dict(marker="o", mfc="k", mec="k", color="k", ls="none", ms=2.5, label="bottom")
+
+
+def save(fig: plt.Figure, paths: Sequence[str | os.PathLike]) -> None:
+    """Write ``fig`` to each path (format from the suffix), atomically."""
+    for p in paths:
+        with atomic_output(p) as tmp:
+            fig.savefig(tmp, format=Path(p).suffix[1:], dpi=150, bbox_inches="tight")
+    plt.close(fig)
+
+
+def _errplot(ax, x, y, e, style, **kw):
+    ok = np.isfinite(y) & (y > 0) if ax.get_yscale() == "log" else np.isfinite(y)
+    st = dict(style)
+    st.update(kw)
+    ax.errorbar(x[ok], y[ok], yerr=np.nan_to_num(e[ok]), capsize=0, elinewidth=0.6, **st)
+
+
+def _draw_packing(ax, pk: Packing, net: ContactNetwork, z_range=(0, 12), x_range=None, line_scale=None,
+                  color_intralayer: bool = False, label_nc: bool = False, rule: str = "angle"):
+    width = float(pk.attrs["width"])
+    x_range = x_range or (0, width)
+    z = pk.position[:, 1]
+    x = pk.position[:, 0]
+    for i in np.flatnonzero((z > z_range[0] - 1) & (z < z_range[1] + 1)):
+        ax.add_patch(Circle((x[i], z[i]), pk.radius[i], fc="0.85", ec="0.5", lw=0.3))
+    dx = x[net.upper] - x[net.lower]
+    dx -= width * np.round(dx / width)
+    segs = np.stack([np.column_stack([x[net.lower], z[net.lower]]),
+                     np.column_stack([x[net.lower] + dx, z[net.upper]])], axis=1)
+    inside = (z[net.lower] < z_range[1]) & (z[net.upper] > z_range[0])
+    f = net.force
+    scale = line_scale or 2.5 / np.mean(f[inside])
+    intra = net.intralayer(rule) & net.is_bottom[net.lower]
+    if color_intralayer:
+        ax.add_collection(LineCollection(segs[inside & intra], linewidths=f[inside & intra] * scale, colors="w"))
+        ax.add_collection(LineCollection(segs[inside & ~intra], linewidths=f[inside & ~intra] * scale, colors="k"))
+    else:
+        ax.add_collection(LineCollection(segs[inside], linewidths=f[inside] * scale, colors="k"))
+    if label_nc:
+        nc = net.n_above(rule)
+        for i in np.flatnonzero(net.is_bottom & (x >= x_range[0]) & (x <= x_range[1])):
+            ax.text(x[i], z[i] - 0.05, str(nc[i]), ha="center", va="center", fontsize=7, color="tab:red")
+    ax.set_xlim(*x_range)
+    ax.set_ylim(*z_range)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("h")
+
+
+def fig01(pk: Packing, intralayer_angle: float = 20.0) -> plt.Figure:
+    """(a) detail of a packing, force network line width ~ |F|; (b) definition of F and W."""
+    net = ContactNetwork(intralayer_angle).compute(pk)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 4.5), gridspec_kw={"width_ratios": [2.2, 1]})
+    width = float(pk.attrs["width"])
+    _draw_packing(a, pk, net, z_range=(0, min(18, 0.75 * width)), x_range=(0, width))
+    a.set_title("(a) packing detail, line width $\\propto F$")
+    # (b): a particle with n_c = 2, two forces from above and its weight W
+    b.set_xlim(-1.6, 1.6)
+    b.set_ylim(-1.7, 1.9)
+    b.set_aspect("equal")
+    b.axis("off")
+    b.add_patch(Circle((0, 0), 0.5, fc="0.85", ec="k"))
+    for sx in (-1, 1):
+        c = np.array([sx * 0.5, 0.87])
+        b.add_patch(Circle(tuple(c), 0.5, fc="none", ec="0.6", ls="--"))
+        b.add_patch(FancyArrowPatch(tuple(c * 1.05), tuple(c * 0.45), arrowstyle="-|>", mutation_scale=12))
+        b.text(*(c * 0.75 + np.array([sx * 0.25, 0])), "$F$", ha="center")
+    b.add_patch(FancyArrowPatch((0, -0.5), (0, -1.5), arrowstyle="-|>", mutation_scale=12, color="tab:red"))
+    b.text(0.12, -1.2, "$W = mg + \\sum (F)_z$", color="tab:red", fontsize=9)
+    b.set_title("(b) $n_c = 2$")
+    return fig
+
+
+def fig02(m: EnsembleMeasurement, pk: Packing) -> plt.Figure:
+    """(a) P(f) bulk vs layer-to-layer, log-lin inset; (b) bottom detail with n_c labels."""
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+    x, d, e = summary.pdf(m, "f_bulk")
+    _errplot(a, x, d, e, BULK)
+    x2, d2, e2 = summary.pdf(m, "f_l2l")
+    _errplot(a, x2, d2, e2, BOTTOM, label="layer-to-layer")
+    a.set_xlim(0, 4)
+    a.set_xlabel("$f$")
+    a.set_ylabel("$P(f)$")
+    a.legend(frameon=False)
+    a.set_title("(a)")
+    ins = a.inset_axes([0.55, 0.45, 0.42, 0.4])
+    ins.set_yscale("log")
+    _errplot(ins, x, d, e, BULK)
+    ins.set_xlim(0, 6)
+    ins.set_ylim(1e-5, 2)
+    ins.tick_params(labelsize=7)
+    net = ContactNetwork(m.config.intralayer_angle).compute(pk)
+    _draw_packing(b, pk, net, z_range=(0, 3.2), x_range=(0, min(10.0, float(pk.attrs["width"]))),
+                  color_intralayer=True, label_nc=True, rule=m.config.nc_rule_bottom)
+    b.set_facecolor("0.6")
+    b.set_title("(b) layer-to-layer (black) and intralayer (white); $n_c$ in red")
+    return fig
+
+
+def fig03(m: EnsembleMeasurement, size: int) -> plt.Figure:
+    """Scatter of (f, phi): (a) bulk, (b) layer-to-layer."""
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), sharey=True)
+    for ax, name, title in zip(axes, ("scatter_bulk", "scatter_l2l"), ("(a) bulk", "(b) layer-to-layer")):
+        s = m.data[name][:size]
+        ax.plot(s[:, 0], s[:, 1], ",k" if len(s) > 2000 else ".k", ms=1.5)
+        ax.set_xlim(0, 4)
+        ax.set_ylim(0, np.pi)
+        ax.set_xlabel("$f$")
+        ax.set_title(title)
+    axes[0].set_ylabel("$\\varphi$")
+    axes[0].set_yticks([0, np.pi / 3, np.pi / 2, 2 * np.pi / 3, np.pi], ["0", "$\\pi/3$", "$\\pi/2$", "$2\\pi/3$", "$\\pi$"])
+    return fig
+
+
+def fig04(m: EnsembleMeasurement) -> plt.Figure:
+    """P'(f_z) bulk and layer-to-layer, Eq. (pfzdiv) from the bulk P(f), log inset (Eq. pfzlog)."""
+    fig, a = plt.subplots(figsize=(5.5, 4))
+    x, d, e = summary.pdf(m, "fz_bulk")
+    _errplot(a, x, d, e, BULK)
+    x2, d2, e2 = summary.pdf(m, "fz_l2l")
+    _errplot(a, x2, d2, e2, BOTTOM, label="layer-to-layer")
+    fz = np.linspace(0.01, 4, 300)
+    a.plot(fz, summary.pfz_prediction(m, fz), "k-", lw=1, label="Eq. (pfzdiv)")
+    a.set_xlim(0, 3)
+    a.set_xlabel("$f_z$")
+    a.set_ylabel("$P'(f_z)$")
+    a.legend(frameon=False)
+    ins = a.inset_axes([0.52, 0.42, 0.45, 0.35])
+    h = m.data["fz_bulk_log"]
+    dl, el = h.density()
+    ins.set_xscale("log")
+    _errplot(ins, h.centers, dl, el, BULK)
+    fzl = np.logspace(-3, 0.5, 100)
+    ins.plot(fzl, summary.pfz_prediction(m, fzl), "k-", lw=0.8)
+    ins.set_xlabel("$f_z$", fontsize=7)
+    ins.tick_params(labelsize=7)
+    return fig
+
+
+def _decomp(ax, m, name, style, title):
+    x, d, e = summary.decomposition(m, name)
+    tot = d.sum(axis=0)
+    ax.plot(x, tot, **{**style, "label": "total"})
+    for k, ls in zip(range(4), (":", "-.", "--", "-")):
+        if d[k].sum() > 0:
+            ax.plot(x, d[k], "k", ls=ls, lw=1, label=f"$n_c={k}$")
+    ax.set_xlim(0, 4)
+    ax.set_xlabel("$w$")
+    ax.set_title(title)
+    ax.legend(frameon=False, fontsize=7)
+
+
+def fig05(m: EnsembleMeasurement) -> plt.Figure:
+    """(a) P(w) bulk, bottom and 2 < h < 3; (b, c) decompositions Eq. (pwdecomp)."""
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    a = axes[0]
+    x, d, e = summary.pdf(m, "w_bulk")
+    _errplot(a, x, d, e, BULK)
+    x, d, e = summary.pdf(m, "w_bottom")
+    _errplot(a, x, d, e, BOTTOM)
+    for lo, hi in m.config.extra_weight_slices:
+        x, d, e = summary.pdf(m, "w_" + m.config.slice_name(lo, hi))
+        a.plot(x, d, "k-", lw=1, label=f"${lo:g} < h < {hi:g}$")
+    a.set_xlim(0, 4)
+    a.set_xlabel("$w$")
+    a.set_ylabel("${\\cal P}(w)$")
+    a.legend(frameon=False)
+    a.set_title("(a)")
+    _decomp(axes[1], m, "w_bulk", BULK, "(b) bulk")
+    _decomp(axes[2], m, "w_bottom", BOTTOM, "(c) bottom")
+    return fig
+
+
+def fig06(m: EnsembleMeasurement) -> plt.Figure:
+    """P_1(w), P_2(w) bulk vs bottom, each rescaled to <w> = 1."""
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+    for ax, k, t in zip(axes, (1, 2), ("(a)", "(b)")):
+        for name, st in (("w_bulk", BULK), ("w_bottom", BOTTOM)):
+            x, d, e = summary.pnc_rescaled(m, name, k)
+            _errplot(ax, x, d, e, st)
+        ax.set_xlim(0, 4)
+        ax.set_xlabel("$w$")
+        ax.set_ylabel(f"${{\\cal P}}_{k}(w)$")
+        ax.set_title(t)
+        ax.legend(frameon=False)
+    return fig
+
+
+def fig07(m_crys: EnsembleMeasurement, m_amor: EnsembleMeasurement, pk: Packing) -> plt.Figure:
+    """Crystalline packings: (a) picture, (b) P(f) vs amorphous, (c) P(w) bulk and bottom."""
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    net = ContactNetwork(m_crys.config.intralayer_angle).compute(pk)
+    width = float(pk.attrs["width"])
+    _draw_packing(axes[0], pk, net, z_range=(0, min(14, 0.6 * width)), x_range=(0, width))
+    axes[0].set_title("(a)")
+    b = axes[1]
+    x, d, e = summary.pdf(m_crys, "f_bulk")
+    _errplot(b, x, d, e, BULK, label="crystalline")
+    x, d, e = summary.pdf(m_amor, "f_bulk")
+    b.plot(x, d, "k-", lw=1, label="amorphous")
+    b.set_xlim(0, 4)
+    b.set_xlabel("$f$")
+    b.set_ylabel("$P(f)$")
+    b.legend(frameon=False)
+    b.set_title("(b)")
+    c = axes[2]
+    x, d, e = summary.pdf(m_crys, "w_bulk")
+    _errplot(c, x, d, e, BULK)
+    x, d, e = summary.pdf(m_crys, "w_bottom")
+    _errplot(c, x, d, e, BOTTOM)
+    w = np.linspace(0, 4, 200)
+    c.plot(w, q_model_pw(w, 2), "k:", lw=1, label="Eq. (qpw), $n_c=2$")
+    c.set_xlim(0, 4)
+    c.set_xlabel("$w$")
+    c.set_ylabel("${\\cal P}(w)$")
+    c.legend(frameon=False)
+    c.set_title("(c)")
+    return fig
+
+
+def fig08(m: EnsembleMeasurement) -> plt.Figure:
+    """Sorted angle distributions Phi_{n_c}(phi_1 < ... < phi_{n_c}), n_c = 3, 2, 1."""
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    for ax, k, t in zip(axes, (3, 2, 1), ("(a)", "(b)", "(c)")):
+        h = m.data[f"phi_sorted_nc{k}"]
+        dens, err = h.density()
+        for r, ls in zip(range(k), ("-", "--", ":")):
+            ax.plot(h.centers, dens[r], "k", ls=ls, label=f"$\\Phi_{k}(\\varphi_{r + 1})$")
+        ax.set_xlim(0, np.pi)
+        ax.set_xticks([0, np.pi / 2, np.pi], ["0", "$\\pi/2$", "$\\pi$"])
+        ax.set_xlabel("$\\varphi$")
+        ax.set_title(f"{t} $n_c={k}$")
+        ax.legend(frameon=False, fontsize=8)
+    return fig
+
+
+FIG09_PANELS = (((1, 2), (2, 1)), ((1, 3), (2, 2), (3, 1)), ((2, 3), (3, 2)), ((3, 3),))
+
+
+def fig09(m: EnsembleMeasurement) -> plt.Figure:
+    """P_{n_c n_b}(w) in the bulk."""
+    fig, axes = plt.subplots(1, 4, figsize=(15, 3.5))
+    h = m.data["w_bulk_ncnb"]
+    dens, err = h.density()
+    styles = ("-", ":", "--")
+    for ax, panel, t in zip(axes, FIG09_PANELS, "abcd"):
+        for (nc, nb), ls in zip(panel, styles):
+            ax.plot(h.centers, dens[nc, nb], "k", ls=ls, label=f"${{\\cal P}}_{{{nc}{nb}}}$")
+        ax.set_xlim(0, 4)
+        ax.set_xlabel("$w$")
+        ax.set_title(f"({t})")
+        ax.legend(frameon=False)
+    return fig
+
+
+def fig10(q: QModelResult) -> plt.Figure:
+    """q-model with random connectivity: (a) bonds, (b) P(w) bulk (p=0.3) and bottom (p=0.9)."""
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.8), gridspec_kw={"width_ratios": [1, 1.6]})
+    a.set_aspect("equal")
+    a.axis("off")
+    for row in range(3):
+        for col in range(4):
+            a.plot(col, -row, "ko", ms=8, mfc="w")
+            if row < 2:
+                for dc in (-1, 0, 1):
+                    if 0 <= col + dc < 4:
+                        cut = (row, col) == (0, 1) and dc == 1
+                        a.plot([col, col + dc], [-row, -row - 1], "k" + (":" if cut else "-"), lw=1)
+    a.set_title("(a) one of three bonds cut with prob. $p$")
+    layers = q.w2.shape[1]
+    bulk = layers - 2
+    bottom = layers - 1
+    c = 0.5 * (q.w_edges[1:] + q.w_edges[:-1])
+    b.plot(c, q.p_w(bulk), **{**BULK, "label": f"bulk, $p={q.p:g}$"})
+    b.plot(c, q.p_w(bottom), **{**BOTTOM, "label": f"bottom, $p={q.p_bottom:g}$"})
+    b.set_xlim(0, 4)
+    b.set_xlabel("$w$")
+    b.set_ylabel("${\\cal P}(w)$")
+    b.legend(frameon=False)
+    rb, rt = q.rho(bottom), q.rho(bulk)
+    b.set_title(f"(b) $\\rho$ bulk {np.round(rt, 2)}, bottom {np.round(rb, 2)}", fontsize=8)
+    return fig
+
+
+def fig11(m: EnsembleMeasurement) -> plt.Figure:
+    """<w^2>(h) and <f^2>(h), the top surface marked."""
+    prof = summary.slice_profile(m)
+    top = summary.top_surface(m)
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+    for ax, key, lab, t in zip(axes, ("w2", "f2"), ("$\\langle w^2\\rangle$", "$\\langle f^2\\rangle$"), "ab"):
+        ok = np.isfinite(prof[key]) & (prof["count"] > 1)
+        ax.errorbar(prof["h"][ok], prof[key][ok], yerr=np.nan_to_num(prof[key + "_err"][ok]), fmt="o", mfc="none",
+                    color="k", ms=3, elinewidth=0.6)
+        ax.annotate("top", xy=(top.value, 1.0), xytext=(top.value, 1.08), ha="center",
+                    arrowprops=dict(arrowstyle="->"))
+        ax.set_xlabel("$h$")
+        ax.set_ylabel(lab)
+        ax.set_title(f"({t})")
+    return fig
+
+
+def fig12(q3_inj: QModelResult, q3_noinj: QModelResult, q2_inj: QModelResult, q2_noinj: QModelResult) -> plt.Figure:
+    """t |<w^2>^(t) - <w^2>^(inf)| against t (lin-log), with and without injection; 3D and the 2D analogue."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ax, (qi, qn), limit, title in ((axes[0], (q3_inj, q3_noinj), 4 / 3, "(a) 3D (fcc)"),
+                                       (axes[1], (q2_inj, q2_noinj), 3 / 2, "(b) 2D, $N=2$")):
+        for q, st, lab in ((qi, BULK, "with injection"), (qn, BOTTOM, "without injection")):
+            w2, err = q.w2_mean()
+            t = np.arange(w2.size)
+            sel = t >= 1
+            y = t[sel] * np.abs(w2[sel] - limit)
+            ax.errorbar(t[sel], y, yerr=t[sel] * np.nan_to_num(err[sel]), **{**st, "label": lab, "ms": 2},
+                        errorevery=max(1, sel.sum() // 60), markevery=max(1, sel.sum() // 200))
+        ax.set_xscale("log")
+        ax.set_xlabel("$t$")
+        ax.set_ylabel(f"$t\\,|\\langle w^2\\rangle^{{(t)}} - {limit:.4g}|$")
+        ax.set_title(title)
+        ax.legend(frameon=False)
+    return fig

@@ -1,0 +1,204 @@
+"""The paper-vs-reproduction table and the paper's two tables.
+
+:func:`reproduced_values` computes, for every key of ``config/paper_values.yaml``,
+the reproduced value and its standard error from the aggregated measurements
+and q-model results; :func:`comparison_table` sets them beside the paper's
+numbers with the deviation in standard errors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from . import summary, theory
+from .analysis import EnsembleMeasurement
+from .qmodel import QModelResult
+
+TABLE_I_INPUTS = {  # deformation (%): (gamma, rho0, rho1), Table I of the paper (from Ref. [rubber])
+    25: (2.4, 0.23, 0.58), 30: (2.6, 0.21, 0.26), 37: (2.8, 0.14, 0.18), 45: (3.8, 0.00, 0.05)}
+TABLE_II_ZERO_CELLS = [(0, 0), (0, 1), (0, 3), (0, 4), (1, 0), (2, 0), (3, 0), (3, 4), (4, 0), (4, 3), (4, 4)]
+
+
+def table_one() -> pd.DataFrame:
+    """Table I recomputed from the paper's (gamma, rho0, rho1); ``*_range`` columns give
+    the spread the rounding of the printed inputs allows."""
+    rows = []
+    for deform, (g, r0, r1) in TABLE_I_INPUTS.items():
+        row = {"deformation_percent": deform, "gamma": g, "rho0": r0, "rho1": r1}
+        out = theory.rubber_table(g, r0, r1)
+        grid = np.array(np.meshgrid(g + np.array([-0.05, 0.05]), np.maximum(r0 + np.array([-0.005, 0.005]), 0),
+                                    np.maximum(r1 + np.array([-0.005, 0.005]), 0))).reshape(3, -1)
+        spread = theory.rubber_table(*grid)
+        for k, v in out.items():
+            row[k] = float(v)
+            row[k + "_range"] = float(0.5 * (spread[k].max() - spread[k].min()))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def table_one_simulation(m: EnsembleMeasurement) -> dict:
+    """The Table I estimator (:mod:`granstat.wallforces`) applied to the simulated
+    bottom weights, beside the true rho's counted from the contacts."""
+    from .wallforces import estimate_from_wall_forces
+
+    samples = m.data["bottom_weights"]
+    w, nc = samples[:, 0], samples[:, 1].astype(int)
+    true_rho = np.bincount(nc, minlength=5) / nc.size
+    est = estimate_from_wall_forces(w).as_dict()
+    est.update({"true_rho0": float(true_rho[0]), "true_rho1": float(true_rho[1]),
+                "true_mean_nc": float(np.sum(np.arange(true_rho.size) * true_rho))})
+    return est
+
+
+def table_two(m: EnsembleMeasurement) -> tuple[pd.DataFrame, pd.DataFrame, summary.Value]:
+    """Table II: rho_{n_c n_b} in percent (amorphous bulk, every contact), its errors, <n_c + n_b>."""
+    frac, err = summary.ncnb_table(m)
+    idx = pd.Index(range(frac.shape[0]), name="n_c")
+    cols = pd.Index(range(frac.shape[1]), name="n_b")
+    return (pd.DataFrame(100 * frac, idx, cols), pd.DataFrame(100 * err, idx, cols), summary.coordination(m))
+
+
+def _relax_exponent(q: QModelResult, limit: float, t_lo: int, t_hi: int) -> summary.Value:
+    """Exponent theta of |<w^2>^(t) - limit| ~ t^-theta, weighted fit on [t_lo, t_hi]."""
+    w2, err = q.w2_mean()
+    t = np.arange(w2.size)
+    sel = (t >= t_lo) & (t <= min(t_hi, w2.size - 1))
+    dev = np.abs(w2[sel] - limit)
+    ok = dev > 0
+    x, y = np.log(t[sel][ok]), np.log(dev[ok])
+    sig = np.nan_to_num(err[sel][ok] / dev[ok], nan=1.0) + 1e-12
+    coef, cov = np.polyfit(x, y, 1, w=1 / sig, cov="unscaled")
+    resid = (y - np.polyval(coef, x)) / sig
+    chi2 = max(float(np.sum(resid**2) / max(ok.sum() - 2, 1)), 1.0)
+    return summary.Value(float(-coef[0]), float(np.sqrt(cov[0, 0] * chi2)))
+
+
+def _extrapolated_limit(q: QModelResult, d: int, t_lo: int) -> summary.Value:
+    """<w^2>(t) = a + b t^{-(d-1)/2} fitted per realization on t >= t_lo; a with its error."""
+    t = np.arange(t_lo, q.w2.shape[1])
+    basis = np.vstack([np.ones(t.size), t ** (-(d - 1) / 2)]).T
+    a = np.array([np.linalg.lstsq(basis, w2[t_lo:], rcond=None)[0][0] for w2 in q.w2])
+    return summary.Value(float(a.mean()), float(a.std(ddof=1) / np.sqrt(a.size)) if a.size > 1 else np.nan)
+
+
+def _log_slope(q: QModelResult, limit: float, t_lo: int) -> summary.Value:
+    """Slope of t |<w^2>^(t) - limit| against ln t for t >= t_lo (Eq. mapping2: log t growth in 3D)."""
+    w2, err = q.w2_mean()
+    t = np.arange(w2.size)
+    sel = t >= t_lo
+    y = t[sel] * np.abs(w2[sel] - limit)
+    e = t[sel] * np.nan_to_num(err[sel], nan=1.0) + 1e-12
+    coef, cov = np.polyfit(np.log(t[sel]), y, 1, w=1 / e, cov="unscaled")
+    resid = (y - np.polyval(coef, np.log(t[sel]))) / e
+    chi2 = max(float(np.sum(resid**2) / max(sel.sum() - 2, 1)), 1.0)
+    return summary.Value(float(coef[0]), float(np.sqrt(cov[0, 0] * chi2)))
+
+
+def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
+                      q: dict[str, QModelResult]) -> dict[str, tuple[float, float, str]]:
+    """key -> (reproduced value, standard error, how it was computed)."""
+    out: dict[str, tuple[float, float, str]] = {}
+
+    def put(key, v: summary.Value | tuple, note=""):
+        val, err = (v.value, v.err) if isinstance(v, summary.Value) else v
+        out[key] = (float(val), float(err), note)
+
+    v, e = amor.data["max_overlap"].mean()
+    put("max_overlap_bulk", (v[0], e[0]), "per-packing max overlap, mean over realizations")
+    put("pf_peak_bulk", summary.peak_position(amor, "f_bulk"), "parabola through the histogram maximum")
+    h = amor.data["phi_l2l"]
+    put("phi_l2l_low", summary.mean_from_hist(h, h.centers < np.pi / 2), "histogram mean, delta-method error")
+    put("phi_l2l_high", summary.mean_from_hist(h, h.centers > np.pi / 2), "histogram mean, delta-method error")
+    put("sin_phi_l2l", summary.mean_from_hist(h, None, np.sin), "histogram mean, delta-method error")
+    for region in ("bulk", "bottom"):
+        rho, err = summary.rho_nc(amor, region)
+        rule = amor.config.nc_rule_bulk if region == "bulk" else amor.config.nc_rule_bottom
+        for k in range(4):
+            put(f"rho_{region}_{k}", (rho[k], err[k]), f"n_c rule '{rule}'")
+    rho, err = summary.rho_nc(crys, "bulk")
+    for k in (1, 2):
+        put(f"rho_crystal_{k}", (rho[k], err[k]), f"n_c rule '{crys.config.nc_rule_bulk}'")
+    t1 = table_one()
+    alphas = []
+    for _, row in t1.iterrows():
+        d = int(row["deformation_percent"])
+        for suffix, col in (("nc_eq", "nc_rho2_eq_rho3"), ("alpha_eq", "alpha_rho2_eq_rho3"),
+                            ("nc_zero", "nc_rho3_zero"), ("alpha_zero", "alpha_rho3_zero")):
+            put(f"table1_{d}_{suffix}", (row[col], row[col + "_range"]),
+                "Eq. (pwtails) on the paper's inputs; error = half-range from input rounding")
+        alphas += [row["alpha_rho2_eq_rho3"], row["alpha_rho3_zero"]]
+    alphas = np.array(alphas)
+    put("table1_alpha_rms", (np.sqrt(np.mean((alphas - alphas.mean()) ** 2)) / alphas.mean(), np.nan),
+        "rms of the eight alpha-hat about their mean, relative")
+    frac, err = summary.ncnb_table(amor)
+    for nc in range(5):
+        for nb in range(5):
+            if (nc, nb) not in TABLE_II_ZERO_CELLS:
+                put(f"table2_{nc}_{nb}", (100 * frac[nc, nb], 100 * err[nc, nb]), "percent, every contact counted")
+    zs = [(100 * frac[a, b], 100 * err[a, b]) for a, b in TABLE_II_ZERO_CELLS]
+    put("table2_zeros", (sum(z[0] for z in zs), np.sqrt(sum(z[1] ** 2 for z in zs))), "percent")
+    put("coordination_bulk", summary.coordination(amor), "mean over realizations of the bulk mean")
+    q10 = q["fig10"]
+    nl = q10.w2.shape[1]
+    for region, layer in (("bulk", nl - 2), ("bottom", nl - 1)):
+        counts = q10.rho_counts[layer]
+        n = counts.sum()
+        for k in range(4):
+            pk = counts[k] / n
+            put(f"q_rho_{region}_{k}", (pk, np.sqrt(pk * (1 - pk) / n)), "binomial error")
+    put("top_surface", summary.top_surface(amor), "mean column-top height")
+    prof = summary.slice_profile(amor)
+    k = summary.top_slice(amor)
+    put("top_w2", (prof["w2"][k], prof["w2_err"][k]), f"slice {k} <= h < {k + 1} (topmost with >= half the bulk count)")
+    put("relax_depth_w2", summary.relaxation_depth(amor, "w2"), "scan down from the top surface")
+    put("relax_depth_f2", summary.relaxation_depth(amor, "f2"), "scan down from the top surface")
+    q3n, q3i, q2n, q2i = q["fig12_noinj"], q["fig12_inj"], q["fig12_2d_noinj"], q["fig12_2d_inj"]
+    w2, err = q3n.w2_mean()
+    deep = slice(int(0.9 * w2.size), None)
+    put("q_w2_3d", (w2[deep].mean(), np.sqrt(np.nansum(err[deep] ** 2)) / err[deep].size), "deepest 10 % of layers")
+    put("q_w2_2d", _extrapolated_limit(q2n, 2, 20), "fit a + b t^{-1/2}, t >= 20")
+    w2i, erri = q3i.w2_mean()
+    t10 = min(10, w2i.size - 1)
+    put("q_dev10_inj", ((4 / 3 - w2i[t10]) / (1 / 3), erri[t10] * 3), f"layer t = {t10}")
+    n3 = q3n.w2.shape[1]
+    put("q_exp_3d_noinj", _relax_exponent(q3n, 4 / 3, 10, n3 // 2), f"fit on 10 <= t <= {n3 // 2}")
+    n2 = q2n.w2.shape[1]
+    put("q_exp_2d_noinj", _relax_exponent(q2n, 1.5, 10, n2), f"fit on 10 <= t <= {n2}")
+    put("q_exp_2d_inj", _relax_exponent(q2i, 1.5, 10, n2), f"fit on 10 <= t <= {n2}")
+    put("q_log_slope_3d_inj", _log_slope(q3i, 4 / 3, 10), "weighted fit on t >= 10 (paper: positive)")
+    for region in ("bulk", "bottom"):
+        c = summary.tails_check(amor, region)
+        ratio = c["gamma"].value / c["alpha_mean_nc"].value
+        rel = np.hypot(c["gamma"].err / c["gamma"].value, c["alpha_mean_nc"].err / c["alpha_mean_nc"].value)
+        put(f"pwtails_{region}", (ratio, abs(ratio) * rel),
+            f"gamma={c['gamma'].value:.3f}, alpha={c['alpha'].value:.3f}, <n_c>={c['mean_nc'].value:.3f}; "
+            f"corrected alpha*n_eff={c['alpha_n_eff'].value:.3f}")
+    return out
+
+
+def comparison_table(paper_values: list[dict], reproduced: dict[str, tuple[float, float, str]]) -> pd.DataFrame:
+    """One row per paper number: quantity, paper, reproduced, error, deviation (in errors)."""
+    rows = []
+    for item in paper_values:
+        key = item["key"]
+        if key not in reproduced:
+            raise KeyError(f"paper_values.yaml: no reproduced value for key {key!r}")
+        val, err, note = reproduced[key]
+        paper = float(item["value"])
+        dev = (val - paper) / err if err and np.isfinite(err) and err > 0 else np.nan
+        rows.append({"key": key, "quantity": item["quantity"], "where": item["where"], "paper": paper,
+                     "reproduced": val, "std_error": err, "deviation_sigma": dev, "method": note})
+    return pd.DataFrame(rows)
+
+
+def to_markdown(df: pd.DataFrame) -> str:
+    """A plain Markdown rendering (no optional dependencies)."""
+    cols = ["quantity", "where", "paper", "reproduced", "std_error", "deviation_sigma"]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for _, r in df.iterrows():
+        cells = [str(r["quantity"]), str(r["where"]), f"{r['paper']:.4g}", f"{r['reproduced']:.4g}",
+                 f"{r['std_error']:.2g}" if np.isfinite(r["std_error"]) else "-",
+                 f"{r['deviation_sigma']:+.1f}" if np.isfinite(r["deviation_sigma"]) else "-"]
+        lines.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,202 @@
+"""Ensemble-level results derived from an aggregated :class:`~granstat.analysis.EnsembleMeasurement`.
+
+One function per result the paper reports; the figures (:mod:`granstat.plots`)
+and the comparison table (:mod:`granstat.reproduction`) both use them, so each
+number is computed in exactly one place.  Every result comes with a standard
+error from realization-to-realization scatter (see :mod:`granstat.stats`);
+where a result is a function of several histogram bins, the error is
+propagated with the delta method from the per-bin scatter, neglecting
+cross-bin covariance (stated where used).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .analysis import EnsembleMeasurement
+from .stats import Histogram, TailFit, fit_exponential_tail
+from .theory import pfz_from_pf
+
+TAIL_FROM = {"f": 1.5, "fz": 1.0, "w": 1.5}
+"""Lower end of the exponential tail fits (in units of the mean)."""
+
+
+@dataclass(frozen=True)
+class Value:
+    value: float
+    err: float
+
+
+def rho_nc(m: EnsembleMeasurement, region: str, rule: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Fractions rho_{n_c} (n_c = 0..6) in ``region`` ("bulk" or "bottom")
+    under ``rule`` (default: the configured rule of the region), with errors."""
+    c = m.config
+    rule = rule or (c.nc_rule_bulk if region == "bulk" else c.nc_rule_bottom)
+    h = m.data[f"rho_{region}_rules"]
+    dens, err = h.density()
+    g = c.variant_index(rule)
+    return dens[g], err[g]
+
+
+def pdf(m: EnsembleMeasurement, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(bin centres, density, error) of a 1-D histogram, or of the total of a
+    grouped one (e.g. P(w) summed over n_c)."""
+    h: Histogram = m.data[name]
+    if h.counts.ndim == 1:
+        dens, err = h.density()
+        return h.centers, dens, err
+    flat = Histogram(h.edges, h.counts.reshape(-1, h.counts.shape[-1]).sum(axis=0),
+                     h.counts_sq.reshape(-1, h.counts.shape[-1]).sum(axis=0), h.outside.sum(), h.realizations)
+    # counts_sq summed over groups underestimates the scatter of the total only
+    # through cross-group covariance; acceptable for error bars on a plot
+    dens, err = flat.density()
+    return h.centers, dens, err
+
+
+def decomposition(m: EnsembleMeasurement, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Components rho_{n_c} P_{n_c}(w) of Eq. (pwdecomp): (centres, dens[n_c], err[n_c])."""
+    h: Histogram = m.data[name]
+    dens, err = h.density(h.total().sum())
+    return h.centers, dens, err
+
+
+def pnc_rescaled(m: EnsembleMeasurement, name: str, n_c: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """P_{n_c}(w) rescaled to <w> = 1 (Fig. 6): x = w / <w>_{n_c}, density <w> P(<w> x)."""
+    h: Histogram = m.data[name]
+    dens, err = h.density()
+    mean = h.mean_value()[n_c]
+    return h.centers / mean, dens[n_c] * mean, err[n_c] * mean
+
+
+def mean_w_nc(m: EnsembleMeasurement, name: str) -> np.ndarray:
+    """<w>_{n_c} for each n_c (bin-centre mean)."""
+    return m.data[name].mean_value()
+
+
+def tail(m: EnsembleMeasurement, name: str, x_lo: float | None = None) -> TailFit:
+    """Exponential tail rate of a measured distribution (documented fit, stats.fit_exponential_tail)."""
+    x, dens, err = pdf(m, name)
+    kind = "fz" if name.startswith("fz") else name[0]
+    return fit_exponential_tail(x, dens, err, TAIL_FROM[kind] if x_lo is None else x_lo)
+
+
+def mean_from_hist(h: Histogram, mask: np.ndarray | None = None, fn=lambda x: x) -> Value:
+    """Mean of fn(x) over binned samples, error by the delta method from the per-bin scatter."""
+    x = fn(h.centers)
+    c = h.counts.astype(float)
+    r = max(h.realizations, 1)
+    var_c = np.maximum(h.counts_sq / r - (c / r) ** 2, 0) * r * r / max(r - 1, 1)
+    if mask is not None:
+        c, x, var_c = c[mask], x[mask], var_c[mask]
+    n = c.sum()
+    mean = float(np.sum(c * x) / n)
+    err = float(np.sqrt(np.sum((x - mean) ** 2 * var_c)) / n)
+    return Value(mean, err)
+
+
+def peak_position(m: EnsembleMeasurement, name: str, lo: float = 0.2, hi: float = 2.0) -> Value:
+    """Location of the maximum of P(f) (the paper's "small peak around f = 0.7"):
+    weighted parabola through the bins within 0.3 of the highest bin in [lo, hi]."""
+    x, dens, err = pdf(m, name)
+    sel = (x >= lo) & (x <= hi)
+    k = np.flatnonzero(sel)[np.argmax(dens[sel])]
+    near = np.abs(x - x[k]) <= 0.3 + 1e-9
+    w = 1.0 / np.maximum(err[near], 1e-12) ** 2
+    coef, cov = np.polyfit(x[near], dens[near], 2, w=np.sqrt(w), cov="unscaled")
+    a, b = coef[0], coef[1]
+    if a >= 0:
+        return Value(float(x[k]), float(np.diff(x[:2])[0]))
+    peak = -b / (2 * a)
+    grad = np.array([b / (2 * a * a), -1 / (2 * a), 0.0])
+    return Value(float(peak), float(np.sqrt(grad @ cov @ grad)))
+
+
+def slice_profile(m: EnsembleMeasurement) -> dict[str, np.ndarray]:
+    """<w^2>(h) and <f^2>(h) per 1-d slice (Fig. 11), slice centres and mean particle counts."""
+    w2, w2e = m.data["slice_w2"].mean()
+    f2, f2e = m.data["slice_f2"].mean()
+    cnt, _ = m.data["slice_particles"].mean()
+    h = np.arange(w2.size) + 0.5
+    return {"h": h, "w2": w2, "w2_err": w2e, "f2": f2, "f2_err": f2e, "count": cnt}
+
+
+def top_surface(m: EnsembleMeasurement) -> Value:
+    v, e = m.data["top_surface"].mean()
+    return Value(float(v[0]), float(e[0]))
+
+
+def bulk_value(m: EnsembleMeasurement, key: str) -> Value:
+    """Mean of a slice profile over the bulk slices, error from the slices' errors."""
+    prof = slice_profile(m)
+    lo, hi = m.config.bulk
+    sel = (prof["h"] > lo) & (prof["h"] < hi) & np.isfinite(prof[key])
+    return Value(float(np.mean(prof[key][sel])), float(np.sqrt(np.sum(prof[key + "_err"][sel] ** 2)) / sel.sum()))
+
+
+def top_slice(m: EnsembleMeasurement) -> int:
+    """Topmost slice holding at least half the bulk slices' mean particle count."""
+    prof = slice_profile(m)
+    lo, hi = m.config.bulk
+    bulk_count = np.nanmean(prof["count"][(prof["h"] > lo) & (prof["h"] < hi)])
+    full = np.flatnonzero(np.nan_to_num(prof["count"]) >= 0.5 * bulk_count)
+    return int(full.max())
+
+
+def relaxation_depth(m: EnsembleMeasurement, key: str, fraction: float = 0.9) -> Value:
+    """Depth below the top surface where <x^2>(h) - 1 first reaches ``fraction`` of
+    its bulk value, scanning down from the top (Sec. VII-A: "approximately 10
+    particle diameters").  Error: the top surface's scatter plus half a slice."""
+    prof = slice_profile(m)
+    bulk = bulk_value(m, key).value
+    top = top_surface(m)
+    k = top_slice(m)
+    target = 1.0 + fraction * (bulk - 1.0)
+    for j in range(k, -1, -1):
+        if np.isfinite(prof[key][j]) and prof[key][j] >= target:
+            return Value(float(top.value - prof["h"][j]), float(np.hypot(top.err, 0.5)))
+    return Value(np.nan, np.nan)
+
+
+def pfz_prediction(m: EnsembleMeasurement, fz: np.ndarray) -> np.ndarray:
+    """Eq. (pfzdiv) applied to the measured bulk P(f) (the solid line of Fig. 4)."""
+    h: Histogram = m.data["f_bulk"]
+    dens, _ = h.density()
+    return pfz_from_pf(fz, (h.edges, dens))
+
+
+def ncnb_table(m: EnsembleMeasurement, kmax: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """rho_{n_c n_b} in the bulk (Table II), every contact counted: (fractions, errors), [n_c, n_b]."""
+    h: Histogram = m.data["ncnb_bulk"]
+    dens, err = h.density(h.total().sum())
+    return dens[: kmax + 1, : kmax + 1], err[: kmax + 1, : kmax + 1]
+
+
+def coordination(m: EnsembleMeasurement) -> Value:
+    v, e = m.data["coordination_bulk"].mean()
+    return Value(float(v[0]), float(e[0]))
+
+
+def tails_check(m: EnsembleMeasurement, region: str) -> dict[str, Value]:
+    """Eq. (pwtails): measured tail rate gamma of P(w) against alpha <n_c> and the
+    corrected alpha sum_{n_c} rho_{n_c} <w>_{n_c} / <w>_1 (Sec. V-A).
+
+    ``alpha`` is the tail rate of P'(f_z) with f_z in units of its own mean
+    (f_z histograms are in units of <F>, so alpha = rate * <f_z>).  For the
+    bottom, P'(f_z) of the layer-to-layer forces is used."""
+    src = "bulk" if region == "bulk" else "l2l"
+    fz_fit = tail(m, f"fz_{src}")
+    fz_mean, fz_mean_e = m.data[f"fz_mean_{src}"].mean()
+    alpha = fz_fit.rate * fz_mean[0]
+    alpha_err = float(np.hypot(fz_fit.rate_err * fz_mean[0], fz_fit.rate * fz_mean_e[0]))
+    w_fit = tail(m, f"w_{region}")
+    rho, rho_e = rho_nc(m, region)
+    nc = np.arange(rho.size)
+    mean_nc = float(np.sum(rho * nc))
+    mean_nc_e = float(np.sqrt(np.sum((rho_e * nc) ** 2)))
+    wmean = mean_w_nc(m, f"w_{region}")
+    n_eff = float(np.nansum(rho[1:] * wmean[1:]) / wmean[1]) if wmean[1] > 0 else np.nan
+    return {"alpha": Value(alpha, alpha_err), "gamma": Value(w_fit.rate, w_fit.rate_err),
+            "mean_nc": Value(mean_nc, mean_nc_e), "alpha_mean_nc": Value(alpha * mean_nc, alpha_err * mean_nc),
+            "n_eff": Value(n_eff, np.nan), "alpha_n_eff": Value(alpha * n_eff, alpha_err * n_eff)}

@@ -1,0 +1,45 @@
+# Every figure of the paper as a named rule: `snakemake --cores 2 figNN`.
+
+MEAS = {e: f"results/measure/{e}.h5" for e in ["amorphous", "crystalline"]}
+
+
+def example_packing(ensemble):
+    return f"results/packings/{ensemble}/batch{batch_of(ensemble, config['figures']['example_realization'])}.h5"
+
+
+FIGURES = {
+    "fig01": ("fig01_packing", {"packing": example_packing("amorphous")}),
+    "fig02": ("fig02_pf_bulk_bottom", {"amorphous": MEAS["amorphous"], "packing": example_packing("amorphous")}),
+    "fig03": ("fig03_f_phi_scatter", {"amorphous": MEAS["amorphous"]}),
+    "fig04": ("fig04_pfz", {"amorphous": MEAS["amorphous"]}),
+    "fig05": ("fig05_pw_decomposition", {"amorphous": MEAS["amorphous"]}),
+    "fig06": ("fig06_p1_p2", {"amorphous": MEAS["amorphous"]}),
+    "fig07": ("fig07_crystal", {"crystalline": MEAS["crystalline"], "amorphous": MEAS["amorphous"],
+                                "packing": example_packing("crystalline")}),
+    "fig08": ("fig08_sorted_angles", {"amorphous": MEAS["amorphous"]}),
+    "fig09": ("fig09_pncnb", {"amorphous": MEAS["amorphous"]}),
+    "fig10": ("fig10_qmodel_connectivity", {"fig10": "results/qmodel/fig10.h5"}),
+    "fig11": ("fig11_second_moments", {"amorphous": MEAS["amorphous"]}),
+    "fig12": ("fig12_qmodel_relaxation", {r: f"results/qmodel/{r}.h5" for r in QMODEL_RUNS if r != "fig10"}),
+}
+ALL_FIGURES = [p for name, _ in FIGURES.values() for p in figure_outputs(name)]
+
+
+for _rule, (_name, _inputs) in FIGURES.items():
+
+    rule:
+        name:
+            _rule
+        input:
+            **_inputs,
+        output:
+            [report(p, caption=f"../report/{_rule}.rst", category="Figures") for p in figure_outputs(_name)],
+        params:
+            figure=_rule,
+            scatter_size=config["figures"]["scatter_size"],
+            example_realization=config["figures"]["example_realization"],
+        log:
+            f"results/logs/figures/{_rule}.log",
+        localrule: True
+        script:
+            "../scripts/figure.py"

@@ -1,0 +1,31 @@
+# Analysis (Secs. II-V): per-batch mergeable measurements, then one aggregate per ensemble.
+
+
+rule measure:
+    input:
+        "results/packings/{ensemble}/batch{batch}.h5",
+    output:
+        "results/measure/{ensemble}/batch{batch}.h5",
+    params:
+        analysis=lambda w: analysis_config(w.ensemble),
+    log:
+        "results/logs/measure/{ensemble}/batch{batch}.log",
+    resources:
+        runtime=10,
+        mem_mb=1000,
+    script:
+        "../scripts/measure.py"
+
+
+rule aggregate:
+    input:
+        lambda w: expand("results/measure/{{ensemble}}/batch{batch}.h5", batch=batch_ids(w.ensemble)),
+    output:
+        "results/measure/{ensemble}.h5",
+    log:
+        "results/logs/aggregate/{ensemble}.log",
+    resources:
+        runtime=10,
+        mem_mb=2000,
+    script:
+        "../scripts/aggregate.py"

@@ -1,0 +1,57 @@
+# The paper's tables and the paper-vs-reproduction comparison.
+
+TABLES = {
+    "table1": ["results/tables/table1_rubber.csv", "results/tables/table1_rubber.tex"],
+    "table2": ["results/tables/table2_ncnb.csv", "results/tables/table2_ncnb.tex"],
+    "comparison": ["results/tables/paper_comparison.csv", "results/tables/paper_comparison.md"],
+}
+ALL_TABLES = [p for outs in TABLES.values() for p in outs]
+QMODEL_FILES = {r: f"results/qmodel/{r}.h5" for r in QMODEL_RUNS}
+
+
+rule table1:
+    input:
+        amorphous=MEAS["amorphous"],
+    output:
+        report(TABLES["table1"][0], caption="../report/table1.rst", category="Tables"),
+        TABLES["table1"][1],
+    params:
+        table="table1",
+    log:
+        "results/logs/tables/table1.log",
+    localrule: True
+    script:
+        "../scripts/tables.py"
+
+
+rule table2:
+    input:
+        amorphous=MEAS["amorphous"],
+    output:
+        report(TABLES["table2"][0], caption="../report/table2.rst", category="Tables"),
+        TABLES["table2"][1],
+    params:
+        table="table2",
+    log:
+        "results/logs/tables/table2.log",
+    localrule: True
+    script:
+        "../scripts/tables.py"
+
+
+rule comparison:
+    input:
+        amorphous=MEAS["amorphous"],
+        crystalline=MEAS["crystalline"],
+        paper_values="config/paper_values.yaml",
+        **QMODEL_FILES,
+    output:
+        report(TABLES["comparison"][0], caption="../report/comparison.rst", category="Tables"),
+        TABLES["comparison"][1],
+    params:
+        table="comparison",
+    log:
+        "results/logs/tables/comparison.log",
+    localrule: True
+    script:
+        "../scripts/tables.py"
