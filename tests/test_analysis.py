@@ -142,7 +142,8 @@ def _assert_same(a, b):
         elif isinstance(v, Histogram):
             np.testing.assert_array_equal(v.counts, o.counts)
             np.testing.assert_array_equal(v.outside, o.outside)
-            np.testing.assert_allclose(v.counts_sq, o.counts_sq, rtol=0, atol=0)
+            np.testing.assert_array_equal(v.counts_sq, o.counts_sq)
+            np.testing.assert_array_equal(v.total_sq, o.total_sq)
             assert v.realizations == o.realizations
         else:
             np.testing.assert_array_equal(v.values, o.values)
@@ -162,6 +163,21 @@ def test_merge_is_exact(small_packings, tmp_path):
     _assert_same(a, EnsembleMeasurement.load(tmp_path / "a.h5"))
     with pytest.raises(ValueError, match="different analysis configs"):
         a.merge(EnsembleMeasurement(AnalysisConfig(intralayer_angle=30)))
+
+
+def test_error_of_a_summed_histogram_accounts_for_covarying_groups():
+    """Two groups that always swap samples: each group fluctuates, their total never does."""
+    h = Histogram.empty(np.array([0.0, 1.0]), (2,))
+    for k in range(10):
+        a = k % 2
+        h.add_realization(np.full(4, 0.5), np.array([a, a, 1 - a, 1 - a]) if k < 5 else np.array([a] * 4))
+    total = h.summed()
+    assert total.counts[0] == 40
+    dens, err = total.density()
+    # realizations 0-4 put 4 samples in the bin, 5-9 as well: the total has no scatter
+    assert err[0] == 0.0
+    _, err_groups = h.density(h.total().sum())
+    assert np.all(err_groups[:, 0] > 0)
 
 
 def test_bad_analysis_config_names_the_key():

@@ -62,7 +62,7 @@ def _draw_packing(ax, pk: Packing, net: ContactNetwork, z_range=(0, 12), x_range
                      np.column_stack([x[net.lower] + dx, z[net.upper]])], axis=1)
     inside = (z[net.lower] < z_range[1]) & (z[net.upper] > z_range[0])
     f = net.force
-    scale = line_scale or 2.5 / np.mean(f[inside])
+    scale = line_scale or 1.5 / np.mean(f[inside])
     intra = net.intralayer(rule) & net.is_bottom[net.lower]
     if color_intralayer:
         ax.add_collection(LineCollection(segs[inside & intra], linewidths=f[inside & intra] * scale, colors="w"))

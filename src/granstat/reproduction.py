@@ -59,11 +59,26 @@ def table_two(m: EnsembleMeasurement) -> tuple[pd.DataFrame, pd.DataFrame, summa
     return (pd.DataFrame(100 * frac, idx, cols), pd.DataFrame(100 * err, idx, cols), summary.coordination(m))
 
 
+def resolved_depth(q: QModelResult, limit: float, t_lo: int, nsigma: float = 3.0) -> int:
+    """Last depth t of the contiguous run from ``t_lo`` on which |<w^2>^(t) - limit|
+    exceeds ``nsigma`` standard errors: beyond it the deviation is noise."""
+    w2, err = q.w2_mean()
+    ok = np.abs(w2 - limit) > nsigma * np.nan_to_num(err, nan=np.inf)
+    t = t_lo
+    while t + 1 < w2.size and ok[t + 1]:
+        t += 1
+    return t
+
+
 def _relax_exponent(q: QModelResult, limit: float, t_lo: int, t_hi: int) -> summary.Value:
-    """Exponent theta of |<w^2>^(t) - limit| ~ t^-theta, weighted fit on [t_lo, t_hi]."""
+    """Exponent theta of |<w^2>^(t) - limit| ~ t^-theta, weighted fit on [t_lo, t_hi],
+    with t_hi cut where the deviation stops being resolved (:func:`resolved_depth`)."""
     w2, err = q.w2_mean()
     t = np.arange(w2.size)
-    sel = (t >= t_lo) & (t <= min(t_hi, w2.size - 1))
+    t_hi = min(t_hi, resolved_depth(q, limit, t_lo))
+    if t_hi - t_lo < 3:
+        return summary.Value(np.nan, np.nan)
+    sel = (t >= t_lo) & (t <= t_hi)
     dev = np.abs(w2[sel] - limit)
     ok = dev > 0
     x, y = np.log(t[sel][ok]), np.log(dev[ok])
@@ -161,11 +176,9 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
     w2i, erri = q3i.w2_mean()
     t10 = min(10, w2i.size - 1)
     put("q_dev10_inj", ((4 / 3 - w2i[t10]) / (1 / 3), erri[t10] * 3), f"layer t = {t10}")
-    n3 = q3n.w2.shape[1]
-    put("q_exp_3d_noinj", _relax_exponent(q3n, 4 / 3, 10, n3 // 2), f"fit on 10 <= t <= {n3 // 2}")
-    n2 = q2n.w2.shape[1]
-    put("q_exp_2d_noinj", _relax_exponent(q2n, 1.5, 10, n2), f"fit on 10 <= t <= {n2}")
-    put("q_exp_2d_inj", _relax_exponent(q2i, 1.5, 10, n2), f"fit on 10 <= t <= {n2}")
+    for key, qq, lim in (("q_exp_3d_noinj", q3n, 4 / 3), ("q_exp_2d_noinj", q2n, 1.5), ("q_exp_2d_inj", q2i, 1.5)):
+        t_hi = resolved_depth(qq, lim, 5)
+        put(key, _relax_exponent(qq, lim, 5, t_hi), f"fit on 5 <= t <= {t_hi} (deviation > 3 SE)")
     put("q_log_slope_3d_inj", _log_slope(q3i, 4 / 3, 10), "weighted fit on t >= 10 (paper: positive)")
     for region in ("bulk", "bottom"):
         c = summary.tails_check(amor, region)

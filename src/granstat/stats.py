@@ -23,7 +23,9 @@ class Histogram:
     ``counts[..., k]`` counts samples in ``[edges[k], edges[k+1])``; samples
     outside the range go to ``outside`` (kept for the normalisation).  Leading
     axes (``shape``) index sub-populations, e.g. ``n_c``.  ``counts_sq`` holds
-    the sum over realizations of the squared per-realization counts.
+    the sum over realizations of the squared per-realization counts, and
+    ``total_sq`` the same for the counts summed over the sub-populations
+    (needed for the error of the total: the sub-populations co-vary).
     """
 
     edges: np.ndarray
@@ -31,13 +33,18 @@ class Histogram:
     counts_sq: np.ndarray
     outside: np.ndarray
     realizations: int = 0
+    total_sq: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.total_sq is None:
+            self.total_sq = np.zeros(self.edges.size - 1)
 
     @classmethod
     def empty(cls, edges: np.ndarray, shape: tuple[int, ...] = ()) -> Histogram:
         edges = np.asarray(edges, dtype=np.float64)
         nb = edges.size - 1
         return cls(edges, np.zeros(shape + (nb,), np.int64), np.zeros(shape + (nb,), np.float64),
-                   np.zeros(shape, np.int64), 0)
+                   np.zeros(shape, np.int64), 0, np.zeros(nb))
 
     @property
     def widths(self) -> np.ndarray:
@@ -68,6 +75,7 @@ class Histogram:
         o = np.bincount(group[~inside], minlength=ngroups).reshape(self.outside.shape)
         self.counts += c
         self.counts_sq += c.astype(np.float64) ** 2
+        self.total_sq += c.reshape(-1, nb).sum(axis=0).astype(np.float64) ** 2
         self.outside += o
         self.realizations += 1
 
@@ -75,7 +83,14 @@ class Histogram:
         if not np.array_equal(self.edges, other.edges) or self.counts.shape != other.counts.shape:
             raise ValueError("cannot merge histograms with different bins")
         return Histogram(self.edges, self.counts + other.counts, self.counts_sq + other.counts_sq,
-                         self.outside + other.outside, self.realizations + other.realizations)
+                         self.outside + other.outside, self.realizations + other.realizations,
+                         self.total_sq + other.total_sq)
+
+    def summed(self) -> Histogram:
+        """The histogram of all sub-populations together (with correct errors)."""
+        nb = self.edges.size - 1
+        return Histogram(self.edges, self.counts.reshape(-1, nb).sum(axis=0), self.total_sq.copy(),
+                         np.int64(self.outside.sum()), self.realizations, self.total_sq.copy())
 
     def total(self) -> np.ndarray:
         """Number of samples per sub-population (inside and outside the range)."""
@@ -104,12 +119,12 @@ class Histogram:
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         return {"edges": self.edges, "counts": self.counts, "counts_sq": self.counts_sq,
-                "outside": self.outside, "realizations": np.int64(self.realizations)}
+                "outside": self.outside, "realizations": np.int64(self.realizations), "total_sq": self.total_sq}
 
     @classmethod
     def from_arrays(cls, d: dict) -> Histogram:
         return cls(np.asarray(d["edges"]), np.asarray(d["counts"]), np.asarray(d["counts_sq"]),
-                   np.asarray(d["outside"]), int(d["realizations"]))
+                   np.asarray(d["outside"]), int(d["realizations"]), np.asarray(d["total_sq"]))
 
 
 @dataclass

@@ -44,14 +44,7 @@ def pdf(m: EnsembleMeasurement, name: str) -> tuple[np.ndarray, np.ndarray, np.n
     """(bin centres, density, error) of a 1-D histogram, or of the total of a
     grouped one (e.g. P(w) summed over n_c)."""
     h: Histogram = m.data[name]
-    if h.counts.ndim == 1:
-        dens, err = h.density()
-        return h.centers, dens, err
-    flat = Histogram(h.edges, h.counts.reshape(-1, h.counts.shape[-1]).sum(axis=0),
-                     h.counts_sq.reshape(-1, h.counts.shape[-1]).sum(axis=0), h.outside.sum(), h.realizations)
-    # counts_sq summed over groups underestimates the scatter of the total only
-    # through cross-group covariance; acceptable for error bars on a plot
-    dens, err = flat.density()
+    dens, err = (h if h.counts.ndim == 1 else h.summed()).density()
     return h.centers, dens, err
 
 

@@ -1,0 +1,63 @@
+#!/usr/bin/env python3
+"""One-command set-up and run, needing only Python 3.11 and pip.
+
+    python3 run.py paper      # create .venv if needed, then the paper-scale `snakemake all`
+    python3 run.py test       # create .venv if needed, then the test suite (pytest)
+    python3 run.py ci         # the small CI configuration of the workflow
+    python3 run.py bench      # the benchmarks in bench/
+
+Extra arguments are passed on (to snakemake or pytest).
+"""
+
+import os
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+VENV = ROOT / ".venv"
+BIN = VENV / ("Scripts" if os.name == "nt" else "bin")
+STAMP = VENV / ".granstat-installed"
+
+
+def ensure_venv() -> None:
+    """Create .venv and install granstat with its test extra, once per pyproject change."""
+    if sys.version_info[:2] < (3, 11):
+        sys.exit(f"granstat needs Python >= 3.11, this is {sys.version.split()[0]}")
+    pyproject = ROOT / "pyproject.toml"
+    if STAMP.exists() and STAMP.read_text() == pyproject.read_text():
+        return
+    if not (BIN / "python").exists():
+        print(f"creating {VENV}", flush=True)
+        venv.EnvBuilder(with_pip=True).create(VENV)
+    pip = [str(BIN / "python"), "-m", "pip", "install", "--disable-pip-version-check", "-q"]
+    subprocess.run(pip + ["-e", f"{ROOT}[test]"], check=True)
+    STAMP.write_text(pyproject.read_text())
+
+
+def main() -> int:
+    if len(sys.argv) < 2 or sys.argv[1] not in {"paper", "test", "ci", "bench"}:
+        print(__doc__)
+        return 2
+    task, extra = sys.argv[1], sys.argv[2:]
+    ensure_venv()
+    env = dict(os.environ, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}")
+    cores = str(os.cpu_count() or 1)
+    if task == "paper":
+        cmd = [str(BIN / "snakemake"), "--cores", cores, "all", *extra]
+    elif task == "ci":
+        cmd = [str(BIN / "snakemake"), "--cores", cores, "all", *extra, "--configfile", "config/ci.yaml"]
+    elif task == "test":
+        cmd = [str(BIN / "python"), "-m", "pytest", *extra]
+    else:
+        scripts = sorted((ROOT / "bench").glob("*.py"))
+        for s in scripts:
+            print(f"== {s.name}", flush=True)
+            subprocess.run([str(BIN / "python"), str(s), *extra], cwd=ROOT, env=env, check=True)
+        return 0
+    return subprocess.call(cmd, cwd=ROOT, env=env)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,86 @@
+"""The Snakemake workflow end to end on the CI configuration, and its input validation."""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = Path(sys.executable).with_name("snakemake")
+pytestmark = pytest.mark.workflow
+
+
+def _copy_workflow(dest: Path) -> Path:
+    for name in ("Snakefile", "workflow", "config", "profiles"):
+        src = ROOT / name
+        (shutil.copytree if src.is_dir() else shutil.copy)(src, dest / name)
+    return dest
+
+
+def _snakemake(cwd: Path, *args: str, timeout: int = 900) -> subprocess.CompletedProcess:
+    return subprocess.run([str(SNAKEMAKE), *args], cwd=cwd, capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def ci_run(tmp_path_factory):
+    wd = _copy_workflow(tmp_path_factory.mktemp("wf"))
+    res = _snakemake(wd, "--cores", "2", "all", "--configfile", "config/ci.yaml")
+    assert res.returncode == 0, res.stderr[-5000:]
+    return wd
+
+
+def test_every_named_output_exists(ci_run):
+    dry = _snakemake(ci_run, "-n", "all", "--configfile", "config/ci.yaml")
+    assert "Nothing to be done" in dry.stdout + dry.stderr
+    figures = sorted(p.name for p in (ci_run / "results/figures").iterdir())
+    for n in range(1, 13):
+        assert any(f.startswith(f"fig{n:02d}_") and f.endswith(".pdf") for f in figures), n
+        assert any(f.startswith(f"fig{n:02d}_") and f.endswith(".png") for f in figures), n
+    for t in ("table1_rubber.csv", "table1_rubber.tex", "table2_ncnb.csv", "table2_ncnb.tex",
+              "paper_comparison.csv", "paper_comparison.md"):
+        assert (ci_run / "results/tables" / t).stat().st_size > 0
+    assert not list((ci_run / "results").rglob("*.tmp*")), "temporary files left behind"
+
+
+def test_comparison_table_is_complete_and_finite(ci_run):
+    df = pd.read_csv(ci_run / "results/tables/paper_comparison.csv")
+    paper = yaml.safe_load(open(ROOT / "config/paper_values.yaml"))["values"]
+    assert list(df["key"]) == [v["key"] for v in paper]
+    assert np.all(np.isfinite(df["reproduced"])), df[~np.isfinite(df["reproduced"])]
+    # the analytic rows are exact: Table I recomputed from the paper's inputs
+    t1 = df[df["key"].str.startswith("table1_") & (df["key"] != "table1_alpha_rms")]
+    assert np.all(np.abs(t1["reproduced"] - t1["paper"]) <= t1["std_error"] + 0.005)
+
+
+def test_packings_in_the_workflow_are_static(ci_run):
+    for path in sorted((ci_run / "results/packings").rglob("*.h5")):
+        with h5py.File(path) as f:
+            for g in f["realizations"].values():
+                assert g.attrs["max_force_residual"] < 1e-4
+                assert g.attrs["kinetic_energy_per_particle"] < 1e-12
+
+
+@pytest.mark.parametrize("edit, key", [
+    (lambda c: c.update(frobnicate=1), "frobnicate"),
+    (lambda c: c["ensembles"]["amorphous"].update(n=-5), "n"),
+    (lambda c: c["ensembles"]["amorphous"].update(r_min=0.7), "r_min"),
+    (lambda c: c.update(ensembles={}), "amorphous"),
+    (lambda c: c["analysis"].update(intralayer_angle=95), "intralayer_angle"),
+])
+def test_bad_config_names_the_key_and_creates_nothing(tmp_path, edit, key):
+    wd = _copy_workflow(tmp_path)
+    cfg = yaml.safe_load(open(wd / "config/ci.yaml"))
+    edit(cfg)
+    (wd / "config/bad.yaml").write_text(yaml.safe_dump(cfg))
+    # replace the default config too, so nothing valid is merged in
+    shutil.copy(wd / "config/bad.yaml", wd / "config/config.yaml")
+    res = _snakemake(wd, "--cores", "1", "all", "--configfile", "config/bad.yaml", timeout=300)
+    assert res.returncode != 0
+    assert key in res.stdout + res.stderr
+    assert not (wd / "results").exists()
