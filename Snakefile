@@ -11,6 +11,14 @@ configfile: "config/config.yaml"
 
 
 include: "workflow/rules/common.smk"
+
+
+wildcard_constraints:
+    ensemble="|".join(ENSEMBLES),
+    batch=r"\d{4}",
+    run="|".join(QMODEL_RUNS),
+
+
 include: "workflow/rules/packing.smk"
 include: "workflow/rules/measure.smk"
 include: "workflow/rules/qmodel.smk"

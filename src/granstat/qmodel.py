@@ -53,9 +53,16 @@ def _mix(z):
 
 @numba.njit(inline="always")
 def _uniform(key, site, draw):
-    """Uniform in [0, 1) from a hash of (key, site, draw)."""
+    """Uniform in [0, 1) (53 bits) from a hash of (key, site, draw)."""
     z = _mix(key + _U64(site) * _U64(0x9E3779B97F4A7C15) + _U64(draw) * _U64(0xD1B54A32D192ED69))
     return (z >> _U64(11)) * (1.0 / 9007199254740992.0)
+
+
+@numba.njit(inline="always")
+def _uniform_pair(key, site, draw):
+    """Two independent uniforms in (0, 1) (32 bits each) from one hash."""
+    z = _mix(key + _U64(site) * _U64(0x9E3779B97F4A7C15) + _U64(draw) * _U64(0xD1B54A32D192ED69))
+    return ((z >> _U64(32)) + 0.5) * (1.0 / 4294967296.0), ((z & _U64(0xFFFFFFFF)) + 0.5) * (1.0 / 4294967296.0)
 
 
 @numba.njit(inline="always")
@@ -125,21 +132,19 @@ def _run(kind, nb, L, nsites, layers, p_layer, injection, key0, w_edges_max, qw_
                     q[s, 1] = 1.0 - u
                     nbond += 2
                 else:
-                    u1 = _uniform(key, s, 0)
-                    u2 = _uniform(key, s, 1)
+                    u1, u2 = _uniform_pair(key, s, 0)
                     lo = min(u1, u2)
                     hi = max(u1, u2)
-                    if p > 0.0 and _uniform(key, s, 2) < p:
-                        cut = int(_uniform(key, s, 3) * 3.0)
-                        if cut > 2:
-                            cut = 2
-                        kk = 0
-                        for k in range(3):
-                            if k == cut:
-                                q[s, k] = -1.0
-                            else:
-                                q[s, k] = u1 if kk == 0 else 1.0 - u1
-                                kk += 1
+                    u3 = 1.0
+                    u4 = 0.0
+                    if p > 0.0:
+                        u3, u4 = _uniform_pair(key, s, 1)
+                    if u3 < p:
+                        # cut bond `cut`; the other two share the weight as (u1, 1 - u1)
+                        cut = min(int(u4 * 3.0), 2)
+                        q[s, 0] = -1.0 if cut == 0 else u1
+                        q[s, 1] = -1.0 if cut == 1 else (u1 if cut == 0 else 1.0 - u1)
+                        q[s, 2] = -1.0 if cut == 2 else 1.0 - u1
                         nbond += 2
                     else:
                         q[s, 0] = lo

@@ -1,4 +1,4 @@
-# Helpers shared by every rule file: config validation, batches, parameters.
+# Helpers shared by all rule files -- config validation, batches, parameters.
 import math
 
 from snakemake.utils import validate
@@ -70,6 +70,9 @@ def batch_of(ensemble, index):
     return f"{index // config['batch_size']:04d}"
 
 
+CONDA_ENV = "../envs/granstat.yaml"
+
+
 def figure_outputs(name):
     return [f"results/figures/{name}.{ext}" for ext in config["figures"]["formats"]]
 
@@ -80,7 +83,13 @@ ENSEMBLES = list(config["ensembles"])
 QMODEL_RUNS = ["fig10", "fig12_inj", "fig12_noinj", "fig12_2d_inj", "fig12_2d_noinj"]
 
 
-wildcard_constraints:
-    ensemble="|".join(ENSEMBLES),
-    batch=r"\d{4}",
-    run="|".join(QMODEL_RUNS),
+def qmodel_params(run):
+    """fig10 as configured; figNN_inj / figNN_noinj: the figNN sweep with / without injection."""
+    if run == "fig10":
+        return dict(config["qmodel"]["fig10"])
+    base, variant = run.rsplit("_", 1)
+    return {**config["qmodel"][base], "injection": variant == "inj"}
+
+
+def example_packing(ensemble):
+    return f"results/packings/{ensemble}/batch{batch_of(ensemble, config['figures']['example_realization'])}.h5"

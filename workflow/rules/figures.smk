@@ -3,10 +3,6 @@
 MEAS = {e: f"results/measure/{e}.h5" for e in ["amorphous", "crystalline"]}
 
 
-def example_packing(ensemble):
-    return f"results/packings/{ensemble}/batch{batch_of(ensemble, config['figures']['example_realization'])}.h5"
-
-
 FIGURES = {
     "fig01": ("fig01_packing", {"packing": example_packing("amorphous")}),
     "fig02": ("fig02_pf_bulk_bottom", {"amorphous": MEAS["amorphous"], "packing": example_packing("amorphous")}),
@@ -41,5 +37,7 @@ for _rule, (_name, _inputs) in FIGURES.items():
         log:
             f"results/logs/figures/{_rule}.log",
         localrule: True
+        conda:
+            CONDA_ENV
         script:
             "../scripts/figure.py"

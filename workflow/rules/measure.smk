@@ -13,6 +13,8 @@ rule measure:
     resources:
         runtime=10,
         mem_mb=1000,
+    conda:
+        CONDA_ENV
     script:
         "../scripts/measure.py"
 
@@ -27,5 +29,7 @@ rule aggregate:
     resources:
         runtime=10,
         mem_mb=2000,
+    conda:
+        CONDA_ENV
     script:
         "../scripts/aggregate.py"

@@ -8,6 +8,8 @@ rule warm_numba:
         touch("results/.numba_warm"),
     log:
         "results/logs/warm_numba.log",
+    conda:
+        CONDA_ENV
     script:
         "../scripts/warm_numba.py"
 
@@ -27,5 +29,7 @@ rule pack:
     resources:
         runtime=lambda w: 10 + 2 * config["batch_size"],
         mem_mb=1000,
+    conda:
+        CONDA_ENV
     script:
         "../scripts/pack.py"

@@ -20,6 +20,8 @@ rule table1:
     log:
         "results/logs/tables/table1.log",
     localrule: True
+    conda:
+        CONDA_ENV
     script:
         "../scripts/tables.py"
 
@@ -35,6 +37,8 @@ rule table2:
     log:
         "results/logs/tables/table2.log",
     localrule: True
+    conda:
+        CONDA_ENV
     script:
         "../scripts/tables.py"
 
@@ -53,5 +57,7 @@ rule comparison:
     log:
         "results/logs/tables/comparison.log",
     localrule: True
+    conda:
+        CONDA_ENV
     script:
         "../scripts/tables.py"
