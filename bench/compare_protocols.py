@@ -22,13 +22,14 @@ def measure(params: PackingParams, n: int) -> tuple[EnsembleMeasurement, list]:
     m = EnsembleMeasurement()
     info = []
     for index in range(n):
+        t0 = time.perf_counter()
         try:
             _, pk = next(pack_realizations(params, "protocol-comparison", [index]))
         except PackingError as exc:
             print(f"  FAILED: {exc}", flush=True)
             continue
-        m.compute([pk])
-        info.append((pk.attrs["steps"], pk.attrs["wall_time"]))
+        m.compute([(index, pk)])
+        info.append((pk.attrs["steps"], time.perf_counter() - t0))
     return m, info
 
 

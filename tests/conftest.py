@@ -18,3 +18,14 @@ def small_packing(small_params):
 @pytest.fixture(scope="session")
 def small_packings(small_params):
     return [make_packing(small_params, seed=s) for s in range(4)]
+
+
+@pytest.fixture(scope="session")
+def reference_run(tmp_path_factory):
+    """The CI configuration of the workflow, run once, uninterrupted, on 2 cores."""
+    from test_workflow import _copy_workflow, _snakemake
+
+    wd = _copy_workflow(tmp_path_factory.mktemp("reference"))
+    res = _snakemake(wd, "--cores", "2", "all", "--configfile", "config/ci.yaml")
+    assert res.returncode == 0, res.stderr[-5000:]
+    return wd

@@ -28,11 +28,8 @@ def _snakemake(cwd: Path, *args: str, timeout: int = 900) -> subprocess.Complete
 
 
 @pytest.fixture(scope="module")
-def ci_run(tmp_path_factory):
-    wd = _copy_workflow(tmp_path_factory.mktemp("wf"))
-    res = _snakemake(wd, "--cores", "2", "all", "--configfile", "config/ci.yaml")
-    assert res.returncode == 0, res.stderr[-5000:]
-    return wd
+def ci_run(reference_run):
+    return reference_run
 
 
 def test_every_named_output_exists(ci_run):

@@ -59,7 +59,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from dataclasses import dataclass, field
 
 import numba
@@ -573,7 +572,6 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "") -> Packin
     Raises :class:`PackingError` (naming ``label``, the seed and the residual)
     if the static criterion is not reached.
     """
-    t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
     pos, vel, radius = initial_gas(params, rng)
     x = np.ascontiguousarray(pos[:, 0])
@@ -620,8 +618,7 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "") -> Packin
     attrs = dict(seed=int(seed), width=params.width, r_min=params.r_min, r_max=params.r_max,
                  deformation=params.deformation, protocol=params.protocol, dt=params.dt, steps=steps,
                  fire_steps=int(steps - istate[5]) if params.protocol == "fire" else 0,
-                 kinetic_energy_per_particle=ke, max_force_residual=res,
-                 wall_time=time.perf_counter() - t0)
+                 kinetic_energy_per_particle=ke, max_force_residual=res)
     return Packing(position=np.column_stack([x, z]), radius=radius, mass=mass, contact_pairs=cp,
                    contact_force=cf, wall_particles=wall, wall_force=wall_force, attrs=attrs)
 

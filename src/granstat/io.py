@@ -9,8 +9,9 @@ File attributes
     :class:`~granstat.engine.PackingParams` as JSON).
 Group ``/realizations/<5-digit index>/``
     attributes ``seed, width, r_min, r_max, deformation, protocol, dt, steps,
-    kinetic_energy_per_particle, max_force_residual`` (and ``fire_steps``,
-    ``wall_time``); datasets
+    kinetic_energy_per_particle, max_force_residual`` (and ``fire_steps``);
+    nothing run-dependent (no times, hosts or job ids) is stored, so the same
+    parameters and seeds give the same bytes; datasets
 
     * ``position`` float64 (N, 2): x in [0, width), z (height above the wall)
     * ``radius``, ``mass`` float64 (N,)

@@ -37,7 +37,10 @@ def save(fig: plt.Figure, paths: Sequence[str | os.PathLike]) -> None:
     """Write ``fig`` to each path (format from the suffix), atomically."""
     for p in paths:
         with atomic_output(p) as tmp:
-            fig.savefig(tmp, format=Path(p).suffix[1:], dpi=150, bbox_inches="tight")
+            fmt = Path(p).suffix[1:]
+            # no creation dates: the same data give the same bytes
+            meta = {"pdf": {"CreationDate": None, "ModDate": None}, "svg": {"Date": None}}.get(fmt, {})
+            fig.savefig(tmp, format=fmt, dpi=150, bbox_inches="tight", metadata=meta)
     plt.close(fig)
 
 

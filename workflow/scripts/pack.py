@@ -17,5 +17,4 @@ with rule_log(snakemake) as log:
     packings = list(pack_realizations(params, ensemble, snakemake.params.indices, snakemake.params.base_seed,
                                       lambda line: print(line, file=log, flush=True)))
     write_packings(snakemake.output[0], packings,
-                   {"ensemble": ensemble, "base_seed": snakemake.params.base_seed, "job_id": job,
-                    **params.to_dict()})
+                   {"ensemble": ensemble, "base_seed": snakemake.params.base_seed, **params.to_dict()})
