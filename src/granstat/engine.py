@@ -114,8 +114,10 @@ class PackingParams:
     """Consecutive checks at which the static criterion must hold."""
     check_every: int = 200
     """Steps between static checks."""
-    settle_ke: float = 1e-5
-    """``fire`` protocol: KE per particle below which the deposit counts as settled."""
+    settle_ke: float = 1e-2
+    """``fire`` protocol: KE per particle below which the deposit counts as settled and
+    FIRE takes over.  1e-2 gives contact statistics indistinguishable from ``md``
+    (bench/compare_protocols.py) at ~1/20 of the steps."""
     max_steps: int = 10_000_000
     """Step cap; a run that is not static by then raises :class:`PackingError`."""
     fire_alpha0: float = 0.1
