@@ -37,7 +37,7 @@ def test_foreign_hdf5_file_is_rejected(tmp_path):
         f["x"] = np.arange(3)
     with pytest.raises(FormatError, match="not a granstat.packings file"):
         list(read_packings(path))
-    with pytest.raises(FormatError, match="no such packing file"):
+    with pytest.raises(FormatError, match="no such granstat.packings file"):
         list(read_packings(tmp_path / "missing.h5"))
 
 

@@ -1,42 +1,71 @@
 """The workflow on a real single-node SLURM cluster through snakemake-executor-plugin-slurm.
 
-Runs only where GRANSTAT_SLURM_CONF names a running cluster's config (``.ci/run`` starts one
-with ``tests/slurm/cluster.sh`` when the machine allows it); skipped with the reason otherwise.
-Checks that the jobs went through sbatch (each pack log records its $SLURM_JOB_ID) and that
-every packing and table equals a local run's.
+The cluster is brought up on this machine from Debian's packages by
+``tests/slurm/cluster.sh`` (root needed: the daemons are started by hand, there is
+no systemd) and stopped by PID when the session ends.  The executor plugin is
+installed into a private directory put on PYTHONPATH for these Snakemake calls
+only: with the plugin installed and ``sbatch`` on PATH but no controller running,
+every Snakemake call is ~10 s slower, so the project's environment never carries it.
+Skipped, with the reason, where the machine does not allow it (not root, no apt).
+Set GRANSTAT_SLURM=0 to skip deliberately.
 """
 
 import os
 import re
 import shutil
 import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 
-from test_workflow import SNAKEMAKE, _copy_workflow, _snakemake
-from test_faults import assert_same_results  # noqa: E402
+from test_faults import assert_same_results
+from test_workflow import ROOT, _copy_workflow, _snakemake
 
-CONF = os.environ.get("GRANSTAT_SLURM_CONF")
-pytestmark = [pytest.mark.workflow,
-              pytest.mark.skipif(not CONF, reason="no SLURM cluster (GRANSTAT_SLURM_CONF unset; see .ci/run)")]
-
+pytestmark = pytest.mark.workflow
+PLUGINS = ["snakemake-executor-plugin-slurm==2.8.0", "snakemake-executor-plugin-slurm-jobstep==0.6.1", "throttler==1.2.3"]
 SLURM_ARGS = ["--executor", "slurm", "--jobs", "4", "--slurm-status-command", "squeue", "--slurm-no-account",
               "--slurm-init-seconds-before-status-checks", "2", "--latency-wait", "5",
               "--default-resources", "slurm_partition=debug", "runtime=30", "mem_mb=1000"]
 
 
-def test_workflow_runs_through_sbatch_and_matches_a_local_run(tmp_path):
-    assert shutil.which("sbatch"), "sbatch not on PATH"
-    slurm = _copy_workflow(tmp_path / "slurm")
-    local = _copy_workflow(tmp_path / "local")
-    res = _snakemake(slurm, *SLURM_ARGS, "all", "--configfile", "config/ci.yaml", timeout=1800)
-    assert res.returncode == 0, (res.stdout + res.stderr)[-5000:]
-    submitted = set(re.findall(r"submitted with SLURM jobid (\d+)", res.stdout + res.stderr))
-    logs = sorted((slurm / "results/logs/pack").rglob("*.log"))
-    assert logs
-    for log in logs:
+@pytest.fixture(scope="session")
+def slurm_cluster(tmp_path_factory):
+    if os.environ.get("GRANSTAT_SLURM") == "0":
+        pytest.skip("GRANSTAT_SLURM=0")
+    if os.geteuid() != 0:
+        pytest.skip("starting slurmctld, slurmd and munged by hand needs root")
+    if not (shutil.which("slurmctld") or shutil.which("apt-get")):
+        pytest.skip("SLURM is not installed and there is no apt-get to install slurm-wlm")
+    state = tmp_path_factory.mktemp("slurm")
+    script = ROOT / "tests/slurm/cluster.sh"
+    t0 = time.perf_counter()
+    start = subprocess.run(["bash", str(script), "start", str(state)], capture_output=True, text=True, timeout=900)
+    try:
+        assert start.returncode == 0, f"cluster did not start:\n{start.stderr[-3000:]}"
+        plugin_dir = state / "plugins"
+        pip = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--disable-pip-version-check",
+                              "--no-deps", "--target", str(plugin_dir), *PLUGINS], capture_output=True, text=True)
+        assert pip.returncode == 0, pip.stderr[-3000:]
+        print(f"\nSLURM cluster up in {time.perf_counter() - t0:.1f} s (state in {state})")
+        yield {"PYTHONPATH": str(plugin_dir)}
+    finally:
+        subprocess.run(["bash", str(script), "stop", str(state)], capture_output=True, text=True, timeout=120)
+
+
+def test_workflow_runs_through_sbatch_and_matches_a_local_run(tmp_path, slurm_cluster, reference_run):
+    wd = _copy_workflow(tmp_path)
+    t0 = time.perf_counter()
+    res = _snakemake(wd, *SLURM_ARGS, "all", "--configfile", "config/ci.yaml", timeout=1800, env=slurm_cluster)
+    elapsed = time.perf_counter() - t0
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out[-5000:]
+    submitted = set(re.findall(r"submitted with SLURM jobid (\d+)", out))
+    logs = sorted((wd / "results/logs/pack").rglob("*.log"))
+    assert logs and submitted
+    for log in logs:  # each pack job ran under sbatch and recorded its $SLURM_JOB_ID
         job = re.search(r"^job (\S+):", log.read_text(), re.M).group(1)
-        assert job.isdigit() and job in submitted, (log, job)
-    res = _snakemake(local, "--cores", "2", "all", "--configfile", "config/ci.yaml")
-    assert res.returncode == 0, res.stderr[-3000:]
-    assert_same_results(slurm, local)
+        assert job in submitted, (log, job, submitted)
+    print(f"\nSLURM run of the CI config: {elapsed:.0f} s, {len(submitted)} sbatch jobs")
+    assert_same_results(wd, reference_run)

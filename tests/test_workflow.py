@@ -1,5 +1,6 @@
 """The Snakemake workflow end to end on the CI configuration, and its input validation."""
 
+import os
 import shutil
 import subprocess
 import sys
@@ -23,8 +24,10 @@ def _copy_workflow(dest: Path) -> Path:
     return dest
 
 
-def _snakemake(cwd: Path, *args: str, timeout: int = 900) -> subprocess.CompletedProcess:
-    return subprocess.run([str(SNAKEMAKE), *args], cwd=cwd, capture_output=True, text=True, timeout=timeout)
+def _snakemake(cwd: Path, *args: str, timeout: int = 900, env: dict | None = None) -> subprocess.CompletedProcess:
+    full_env = {**os.environ, **(env or {})}
+    return subprocess.run([str(SNAKEMAKE), *args], cwd=cwd, capture_output=True, text=True, timeout=timeout,
+                          env=full_env)
 
 
 @pytest.fixture(scope="module")

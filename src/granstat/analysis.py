@@ -44,7 +44,7 @@ import h5py
 import numpy as np
 
 from .engine import Packing
-from .io import atomic_output
+from .io import atomic_output, open_checked
 from .stats import Histogram, Means
 
 NC_RULES = ("none", "angle", "topological")
@@ -480,14 +480,7 @@ class EnsembleMeasurement:
 
     @classmethod
     def load(cls, path: str | Path) -> EnsembleMeasurement:
-        path = Path(path)
-        try:
-            f = h5py.File(path, "r")
-        except OSError as exc:
-            raise ValueError(f"{path}: not a readable measurement file: {exc}") from None
-        with f:
-            if f.attrs.get("format") != "granstat.measurement":
-                raise ValueError(f"{path}: not a granstat.measurement file")
+        with open_checked(path, "granstat.measurement") as f:
             cfg = AnalysisConfig.from_dict(json.loads(f.attrs["config"]))
             data = {}
             for k, g in f.items():
@@ -500,8 +493,3 @@ class EnsembleMeasurement:
                 else:
                     data[k] = Means.from_arrays(arrays)
             return cls(cfg, data, int(f.attrs["realizations"]))
-
-    @staticmethod
-    def meta(path: str | Path) -> dict:
-        with h5py.File(path, "r") as f:
-            return json.loads(f.attrs["meta"])

@@ -43,7 +43,12 @@ Design
   ``settle_ke``, held over ``hold_checks`` checks) and then relaxes with FIRE
   (Bitzek et al., PRL 97, 170201 (2006)) on the same forces; plain MD spends
   most of its steps damping slow collective modes that FIRE removes in a few
-  thousand steps.
+  thousand steps.  FIRE follows FIRE 2.0 (Guenole et al., Comput. Mater. Sci.
+  175, 109584 (2020)) where it matters: it minimises the conservative energy
+  (elastic + gravity; the viscous term would make F.v < 0 by itself), and on
+  F.v <= 0 it steps back half a step, stops, and halves dt but never below
+  ``fire_dt_min_fraction * dt`` -- without that floor dt collapsed to zero and
+  froze a few packings in 2200 with unbalanced forces.
 * Static criterion, checked every ``check_every`` steps and required at
   ``hold_checks`` consecutive checks (a single check can land on the turning
   point of a slow oscillation): kinetic energy per particle below ``ke_tol``
@@ -125,6 +130,8 @@ class PackingParams:
     fire_f_dec: float = 0.5
     fire_f_alpha: float = 0.99
     fire_n_min: int = 5
+    fire_dt_min_fraction: float = 0.02
+    """FIRE's smallest step, as a fraction of the MD step (FIRE 2.0's 0.02)."""
 
     def __post_init__(self) -> None:
         def bad(key: str, why: str) -> None:
@@ -389,6 +396,7 @@ def _run_kernel(x, z, vx, vz, r, m, kn_wall, e_star, width, skin, a_damp, dt_md,
     z_ref = np.empty(n)
     inv_m = 1.0 / m
     alpha0, f_inc, f_dec, f_alpha, n_min = fire_par[0], fire_par[1], fire_par[2], fire_par[3], int(fire_par[4])
+    dt_min = fire_par[5]
     half_skin2 = 0.25 * skin * skin
     if _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, e_star, x_ref, z_ref) < 0:
         return _NB_OVERFLOW
@@ -420,7 +428,9 @@ def _run_kernel(x, z, vx, vz, r, m, kn_wall, e_star, width, skin, a_damp, dt_md,
                 fstate[0] = dt
                 return _NB_OVERFLOW
             istate[4] += 1
-        _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, a_damp, fx, fz)
+        # FIRE minimises the conservative energy: no viscous term in that phase
+        a_eff = a_damp if istate[1] == _PHASE_MD else 0.0
+        _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, a_eff, fx, fz)
         for i in range(n):
             vx[i] += 0.5 * dt * fx[i] * inv_m[i]
             vz[i] += 0.5 * dt * fz[i] * inv_m[i]
@@ -444,12 +454,15 @@ def _run_kernel(x, z, vx, vz, r, m, kn_wall, e_star, width, skin, a_damp, dt_md,
                     dt = min(dt * f_inc, dt_max)
                     alpha *= f_alpha
             else:
+                # uphill: step back half a step, stop, shrink dt but not below dt_min (FIRE 2.0)
                 istate[3] = 0
-                dt *= f_dec
-                alpha = alpha0
                 for i in range(n):
+                    x[i] -= 0.5 * dt * vx[i]
+                    z[i] -= 0.5 * dt * vz[i]
                     vx[i] = 0.0
                     vz[i] = 0.0
+                dt = max(dt * f_dec, dt_min)
+                alpha = alpha0
         # --- checks ---
         if istate[0] % check_every == 0:
             for i in range(n):
@@ -589,7 +602,7 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "") -> Packin
     fstate = np.array([params.dt, params.fire_alpha0, np.inf, np.inf])
     istate = np.zeros(6, dtype=np.int64)
     fire_par = np.array([params.fire_alpha0, params.fire_f_inc, params.fire_f_dec, params.fire_f_alpha,
-                         float(params.fire_n_min)])
+                         float(params.fire_n_min), params.fire_dt_min_fraction * params.dt])
     z_ceiling = 2.0 * params.gas_height + 50.0
     while True:
         nb_j = np.zeros(cap, dtype=np.int64)
@@ -680,7 +693,7 @@ def simulate(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray, par
     dt = params.dt if dt is None else float(dt)
     fstate = np.array([dt, 0.0, np.inf, np.inf])
     istate = np.zeros(6, dtype=np.int64)
-    fire_par = np.zeros(5)
+    fire_par = np.zeros(6)
     status = _run_kernel(x, z, vx, vz, radius, mass, kn_wall, params.e_star, params.width, params.skin,
                          params.damping_time, dt, dt, False, 0.0, -1.0, -1.0, 1, max(1, steps), int(steps),
                          1e12, s, j, sh, sr, kn, fstate, istate, fire_par)

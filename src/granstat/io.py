@@ -97,21 +97,27 @@ def write_packings(path: str | os.PathLike, packings: Iterable[tuple[int, Packin
                 g.create_dataset("wall_force", data=np.asarray(pk.wall_force, dtype=np.float64))
 
 
-def _open(path: Path) -> h5py.File:
+def open_checked(path: str | os.PathLike, fmt: str, version: int = 1) -> h5py.File:
+    """Open a granstat HDF5 file for reading, checking its ``format`` and
+    ``format_version`` attributes; :class:`FormatError` names the file otherwise."""
+    path = Path(path)
     if not path.is_file():
-        raise FormatError(f"{path}: no such packing file")
+        raise FormatError(f"{path}: no such {fmt} file")
     try:
         f = h5py.File(path, "r")
     except OSError as exc:
         raise FormatError(f"{path}: not a readable HDF5 file (truncated or foreign?): {exc}") from None
-    fmt = f.attrs.get("format")
-    if fmt != FORMAT:
+    found, found_version = f.attrs.get("format"), f.attrs.get("format_version")
+    if found != fmt or found_version is None or int(found_version) != version:
         f.close()
-        raise FormatError(f"{path}: not a {FORMAT} file (format attribute {fmt!r})")
-    if int(f.attrs.get("format_version", -1)) != FORMAT_VERSION:
-        fv = f.attrs.get("format_version")
-        f.close()
-        raise FormatError(f"{path}: unsupported format_version {fv!r} (this granstat reads {FORMAT_VERSION})")
+        if found != fmt:
+            raise FormatError(f"{path}: not a {fmt} file (format attribute {found!r})")
+        raise FormatError(f"{path}: unsupported format_version {found_version!r} (this granstat reads {version})")
+    return f
+
+
+def _open(path: Path) -> h5py.File:
+    f = open_checked(path, FORMAT, FORMAT_VERSION)
     if "realizations" not in f:
         f.close()
         raise FormatError(f"{path}: missing group /realizations")
@@ -203,14 +209,7 @@ def read_qmodel(path: str | os.PathLike):
     """Read a q-model HDF5 file written by :func:`write_qmodel`."""
     from .qmodel import QModelResult
 
-    path = Path(path)
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise FormatError(f"{path}: not a readable HDF5 file: {exc}") from None
-    with f:
-        if f.attrs.get("format") != "granstat.qmodel":
-            raise FormatError(f"{path}: not a granstat.qmodel file")
+    with open_checked(path, "granstat.qmodel") as f:
         m = json.loads(f.attrs["model"])
         arrays = {k: f[k][()] for k in _QMODEL_ARRAYS}
     return QModelResult(m["lattice"], m["injection"], m["p"], m["p_bottom"], m["sites"], **arrays)

@@ -190,6 +190,42 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
     return out
 
 
+def rule_sensitivity(measurements: dict[str, EnsembleMeasurement]) -> pd.DataFrame:
+    """rho_{n_c} at the bottom and in the bulk under every recorded intralayer rule
+    (the choice the paper's missing footnote [footnc] leaves open)."""
+    rows = []
+    for ens, m in measurements.items():
+        for region in ("bulk", "bottom"):
+            configured = m.config.nc_rule_bulk if region == "bulk" else m.config.nc_rule_bottom
+            for rule in m.config.rule_variants:
+                rho, err = summary.rho_nc(m, region, rule)
+                row = {"ensemble": ens, "region": region, "rule": rule,
+                       "configured": m.config.variant_index(configured) == m.config.variant_index(rule)}
+                for k in range(5):
+                    row[f"rho_{k}"] = rho[k]
+                    row[f"rho_{k}_err"] = err[k]
+                row["mean_nc"] = float(np.sum(np.arange(rho.size) * rho))
+                rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def tail_rates(measurements: dict[str, EnsembleMeasurement]) -> pd.DataFrame:
+    """Exponential tail rates of P(f), P'(f_z), P(w) and P_{n_c}(w), with the fit ranges
+    (summary.TAIL_FROM; the rate is per unit of the rescaled variable)."""
+    rows = []
+    for ens, m in measurements.items():
+        for name in ("f_bulk", "f_l2l", "fz_bulk", "fz_l2l", "w_bulk", "w_bottom"):
+            fit = summary.tail(m, name)
+            rows.append({"ensemble": ens, "distribution": name, "n_c": "all", "rate": fit.rate,
+                         "rate_err": fit.rate_err, "x_lo": fit.x_lo, "x_hi": fit.x_hi, "bins": fit.bins})
+        for name in ("w_bulk", "w_bottom"):
+            for k in (1, 2, 3):
+                fit = summary.tail(m, name, n_c=k)
+                rows.append({"ensemble": ens, "distribution": name, "n_c": k, "rate": fit.rate,
+                             "rate_err": fit.rate_err, "x_lo": fit.x_lo, "x_hi": fit.x_hi, "bins": fit.bins})
+    return pd.DataFrame(rows)
+
+
 def comparison_table(paper_values: list[dict], reproduced: dict[str, tuple[float, float, str]]) -> pd.DataFrame:
     """One row per paper number: quantity, paper, reproduced, error, deviation (in errors)."""
     rows = []

@@ -63,14 +63,22 @@ def pnc_rescaled(m: EnsembleMeasurement, name: str, n_c: int) -> tuple[np.ndarra
     return h.centers / mean, dens[n_c] * mean, err[n_c] * mean
 
 
+def pdf_nc(m: EnsembleMeasurement, name: str, n_c: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """P_{n_c}(w), normalised on its own (w in units of the region's mean weight)."""
+    h: Histogram = m.data[name]
+    dens, err = h.density()
+    return h.centers, dens[n_c], err[n_c]
+
+
 def mean_w_nc(m: EnsembleMeasurement, name: str) -> np.ndarray:
     """<w>_{n_c} for each n_c (bin-centre mean)."""
     return m.data[name].mean_value()
 
 
-def tail(m: EnsembleMeasurement, name: str, x_lo: float | None = None) -> TailFit:
-    """Exponential tail rate of a measured distribution (documented fit, stats.fit_exponential_tail)."""
-    x, dens, err = pdf(m, name)
+def tail(m: EnsembleMeasurement, name: str, x_lo: float | None = None, n_c: int | None = None) -> TailFit:
+    """Exponential tail rate of a measured distribution (documented fit,
+    stats.fit_exponential_tail), of P_{n_c}(w) if ``n_c`` is given."""
+    x, dens, err = pdf(m, name) if n_c is None else pdf_nc(m, name, n_c)
     kind = "fz" if name.startswith("fz") else name[0]
     return fit_exponential_tail(x, dens, err, TAIL_FROM[kind] if x_lo is None else x_lo)
 

@@ -3,7 +3,10 @@
 
 rule warm_numba:
     """Compile every numba kernel once into the cache before parallel jobs start
-    (concurrent first compilations race on the cache files)."""
+    (concurrent first compilations race on the cache files).  Reruns when the library
+    changes; its consumers take the flag as ancient() so that alone reruns nothing."""
+    input:
+        LIBRARY_SOURCES,
     output:
         touch("results/.numba_warm"),
     log:
@@ -16,7 +19,7 @@ rule warm_numba:
 
 rule pack:
     input:
-        rules.warm_numba.output,
+        ancient(rules.warm_numba.output[0]),
     output:
         "results/packings/{ensemble}/batch{batch}.h5",
     params:

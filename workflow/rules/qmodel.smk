@@ -3,7 +3,7 @@
 
 rule qmodel:
     input:
-        rules.warm_numba.output,
+        ancient(rules.warm_numba.output[0]),
     output:
         "results/qmodel/{run}.h5",
     params:

@@ -4,6 +4,7 @@ TABLES = {
     "table1": ["results/tables/table1_rubber.csv", "results/tables/table1_rubber.tex"],
     "table2": ["results/tables/table2_ncnb.csv", "results/tables/table2_ncnb.tex"],
     "comparison": ["results/tables/paper_comparison.csv", "results/tables/paper_comparison.md"],
+    "analysis_tables": ["results/tables/nc_rule_sensitivity.csv", "results/tables/tail_rates.csv"],
 }
 ALL_TABLES = [p for outs in TABLES.values() for p in outs]
 QMODEL_FILES = {r: f"results/qmodel/{r}.h5" for r in QMODEL_RUNS}
@@ -56,6 +57,24 @@ rule comparison:
         table="comparison",
     log:
         "results/logs/tables/comparison.log",
+    localrule: True
+    conda:
+        CONDA_ENV
+    script:
+        "../scripts/tables.py"
+
+
+rule analysis_tables:
+    input:
+        amorphous=MEAS["amorphous"],
+        crystalline=MEAS["crystalline"],
+    output:
+        report(TABLES["analysis_tables"][0], caption="../report/nc_rule_sensitivity.rst", category="Tables"),
+        report(TABLES["analysis_tables"][1], caption="../report/tail_rates.rst", category="Tables"),
+    params:
+        table="analysis_tables",
+    log:
+        "results/logs/tables/analysis_tables.log",
     localrule: True
     conda:
         CONDA_ENV
