@@ -2,12 +2,15 @@
 # transcribed from ../shared/paper/force-networks-in-granular-media.tex.  `key` names the
 # reproduced quantity computed by granstat.reproduction; `where` says where the paper states it.
 # Inputs of the simulation (1100 realizations, 1180 particles, width 24, radii) are not listed.
+# `precision`: how exactly the paper states the number.  Default: half a unit of the last printed
+# digit (0.52 -> 0.005); given explicitly where the paper says "around", "~" or "up to", and 0 for
+# exact theoretical values.  Deviations are measured against sqrt(std_error^2 + precision^2).
 values:
-  - {key: max_overlap_bulk, value: 0.02, where: "Sec. II-B: deformations up to 2 %", quantity: "largest interparticle overlap / d (amorphous)"}
-  - {key: pf_peak_bulk, value: 0.7, where: "Sec. II-B: small peak around f = 0.7", quantity: "position of the maximum of bulk P(f)"}
-  - {key: phi_l2l_low, value: 1.0472, where: "Sec. II-C: layer-to-layer angles around pi/3", quantity: "mean layer-to-layer angle for phi < pi/2 (rad)"}
-  - {key: phi_l2l_high, value: 2.0944, where: "Sec. II-C: and 2 pi/3", quantity: "mean layer-to-layer angle for phi > pi/2 (rad)"}
-  - {key: sin_phi_l2l, value: 0.866, where: "Sec. II-C: sin(phi) concentrated around sqrt(3)/2", quantity: "mean sin(phi) of layer-to-layer forces"}
+  - {key: max_overlap_bulk, value: 0.02, precision: 0.005, where: "Sec. II-B: deformations up to 2 %", quantity: "largest interparticle overlap / d (amorphous)"}
+  - {key: pf_peak_bulk, value: 0.7, precision: 0.05, where: "Sec. II-B: small peak around f = 0.7", quantity: "position of the maximum of bulk P(f)"}
+  - {key: phi_l2l_low, value: 1.0472, precision: 0.05, where: "Sec. II-C: layer-to-layer angles around pi/3", quantity: "mean layer-to-layer angle for phi < pi/2 (rad)"}
+  - {key: phi_l2l_high, value: 2.0944, precision: 0.05, where: "Sec. II-C: and 2 pi/3", quantity: "mean layer-to-layer angle for phi > pi/2 (rad)"}
+  - {key: sin_phi_l2l, value: 0.866, precision: 0.02, where: "Sec. II-C: sin(phi) concentrated around sqrt(3)/2", quantity: "mean sin(phi) of layer-to-layer forces"}
   - {key: rho_bulk_0, value: 0.01, where: "Fig. 5 caption, Sec. III-B", quantity: "bulk rho_0 (amorphous)"}
   - {key: rho_bulk_1, value: 0.11, where: "Fig. 5 caption, Sec. III-B", quantity: "bulk rho_1 (amorphous)"}
   - {key: rho_bulk_2, value: 0.52, where: "Fig. 5 caption, Sec. III-B", quantity: "bulk rho_2 (amorphous)"}
@@ -16,8 +19,10 @@ values:
   - {key: rho_bottom_1, value: 0.46, where: "Fig. 5 caption, Sec. III-B", quantity: "bottom rho_1 (amorphous, intralayer excluded)"}
   - {key: rho_bottom_2, value: 0.44, where: "Fig. 5 caption, Sec. III-B", quantity: "bottom rho_2 (amorphous, intralayer excluded)"}
   - {key: rho_bottom_3, value: 0.02, where: "Fig. 5 caption, Sec. III-B", quantity: "bottom rho_3 (amorphous, intralayer excluded)"}
-  - {key: rho_crystal_1, value: 0.1, where: "Sec. IV-A", quantity: "crystalline rho_1 (bulk)"}
-  - {key: rho_crystal_2, value: 0.9, where: "Sec. IV-A", quantity: "crystalline rho_2 (bulk)"}
+  - {key: rho_crystal_1, value: 0.1, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_1, bulk"}
+  - {key: rho_crystal_2, value: 0.9, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_2, bulk"}
+  - {key: rho_crystal_bottom_1, value: 0.1, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_1, bottom layer"}
+  - {key: rho_crystal_bottom_2, value: 0.9, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_2, bottom layer"}
   - {key: table1_25_nc_eq, value: 1.05, where: "Table I, 25 %", quantity: "<n_c>, rho_2 = rho_3"}
   - {key: table1_25_alpha_eq, value: 2.29, where: "Table I, 25 %", quantity: "alpha-hat, rho_2 = rho_3"}
   - {key: table1_25_nc_zero, value: 0.96, where: "Table I, 25 %", quantity: "<n_c>, rho_3 = 0"}
@@ -49,7 +54,7 @@ values:
   - {key: table2_3_3, value: 8.9, where: "Table II", quantity: "rho_{3,3} (%)"}
   - {key: table2_4_1, value: 0.3, where: "Table II", quantity: "rho_{4,1} (%)"}
   - {key: table2_4_2, value: 0.7, where: "Table II", quantity: "rho_{4,2} (%)"}
-  - {key: table2_zeros, value: 0.0, where: "Table II: the eleven cells printed as 0", quantity: "sum of those cells (%)"}
+  - {key: table2_zeros, value: 0.0, precision: 0.3, where: "Table II: the eleven cells printed as 0", quantity: "sum of those cells (%)"}
   - {key: coordination_bulk, value: 4.51, where: "Table II caption", quantity: "<n_c + n_b> (amorphous bulk)"}
   - {key: q_rho_bulk_0, value: 0.00, where: "Fig. 10 caption (p = 0.3)", quantity: "q-model bulk rho_0"}
   - {key: q_rho_bulk_1, value: 0.03, where: "Fig. 10 caption (p = 0.3)", quantity: "q-model bulk rho_1"}
@@ -59,16 +64,17 @@ values:
   - {key: q_rho_bottom_1, value: 0.19, where: "Fig. 10 caption (p = 0.9)", quantity: "q-model bottom rho_1"}
   - {key: q_rho_bottom_2, value: 0.44, where: "Fig. 10 caption (p = 0.9)", quantity: "q-model bottom rho_2"}
   - {key: q_rho_bottom_3, value: 0.34, where: "Fig. 10 caption (p = 0.9)", quantity: "q-model bottom rho_3"}
-  - {key: top_surface, value: 46.0, where: "Sec. VII-A, Fig. 11 caption: around h = 46", quantity: "height of the top surface"}
-  - {key: top_w2, value: 1.11, where: "Sec. VII-A: <w^2> ~ 1.11 at the top (polydispersity)", quantity: "<w^2> in the topmost full slice"}
-  - {key: relax_depth_w2, value: 10.0, where: "Sec. VII-A: bulk value at a depth of ~10 diameters", quantity: "depth where <w^2>-1 reaches 90 % of bulk"}
-  - {key: relax_depth_f2, value: 10.0, where: "Sec. VII-A: relaxation over ~10 layers", quantity: "depth where <f^2>-1 reaches 90 % of bulk"}
-  - {key: q_w2_3d, value: 1.3333, where: "Sec. VII-B: <w^2>^(inf) = 4/3 (fcc)", quantity: "3D q-model <w^2>, deepest 10 % of layers, no injection"}
-  - {key: q_w2_2d, value: 1.5, where: "Eq. (qpw), N = 2: (n_c+1)/n_c", quantity: "2D q-model <w^2>, extrapolated t -> inf, no injection"}
-  - {key: q_dev10_inj, value: 0.20, where: "Sec. VII-C: after 10 layers still ~20 % off", quantity: "(4/3 - <w^2>^(10)) / (4/3 - 1), 3D with injection"}
-  - {key: q_exp_3d_noinj, value: 1.0, where: "Eq. (pwrelax), d = 3", quantity: "relaxation exponent of <w^2>, 3D, no injection"}
-  - {key: q_exp_2d_noinj, value: 0.5, where: "Eq. (pwrelax), d = 2", quantity: "relaxation exponent of <w^2>, 2D, no injection"}
-  - {key: q_exp_2d_inj, value: 0.5, where: "Eq. (mapping2), d = 2", quantity: "relaxation exponent of <w^2>, 2D, with injection"}
-  - {key: q_log_slope_3d_inj, value: 0.0, where: "Eq. (mapping2), d = 3: t|dev| grows like log t (slope > 0)", quantity: "slope of t|<w^2>-4/3| against ln t, 3D with injection (paper: positive; 0 = no growth)"}
-  - {key: pwtails_bulk, value: 1.0, where: "Eq. (pwtails): gamma = alpha <n_c>", quantity: "gamma / (alpha <n_c>), amorphous bulk"}
-  - {key: pwtails_bottom, value: 1.0, where: "Eq. (pwtails): gamma = alpha <n_c>", quantity: "gamma / (alpha <n_c>), amorphous bottom"}
+  - {key: top_surface, value: 46.0, precision: 1.0, where: "Sec. VII-A, Fig. 11 caption: around h = 46", quantity: "height of the top surface"}
+  - {key: top_w2, value: 1.11, precision: 0.01, where: "Sec. VII-A: <w^2> ~ 1.11 at the top (polydispersity)", quantity: "<w^2> in the topmost full slice"}
+  - {key: relax_depth_w2, value: 10.0, precision: 2.0, where: "Sec. VII-A: bulk value at a depth of ~10 diameters", quantity: "depth where <w^2>-1 reaches 90 % of bulk"}
+  - {key: relax_depth_f2, value: 10.0, precision: 2.0, where: "Sec. VII-A: relaxation over ~10 layers", quantity: "depth where <f^2>-1 reaches 90 % of bulk"}
+  - {key: q_w2_3d, value: 1.3333, precision: 0, where: "Sec. VII-B: <w^2>^(inf) = 4/3 (fcc)", quantity: "3D q-model <w^2>, deepest 10 % of layers, no injection"}
+  - {key: q_w2_2d, value: 1.5, precision: 0, where: "Eq. (qpw), N = 2: (n_c+1)/n_c", quantity: "2D q-model <w^2>, extrapolated t -> inf, no injection"}
+  - {key: q_dev10_rel, value: 0.20, precision: 0.05, where: "Sec. VII-C: after 10 layers still ~20 % off", quantity: "|<w^2>^(10) - 4/3| / (4/3), 3D with injection (literal reading)"}
+  - {key: q_dev10_rel_2d, value: 0.20, precision: 0.05, where: "Sec. VII-C: after 10 layers still ~20 % off (model not stated)", quantity: "|<w^2>^(10) - 3/2| / (3/2), 2D N=2 with injection"}
+  - {key: q_dev10_inj, value: 0.20, precision: 0.05, where: "Sec. VII-C: after 10 layers still ~20 % off", quantity: "(4/3 - <w^2>^(10)) / (4/3 - 1), 3D with injection (relative to the fluctuation excess)"}
+  - {key: q_exp_3d_noinj, value: 1.0, precision: 0, where: "Eq. (pwrelax), d = 3", quantity: "relaxation exponent of <w^2>, 3D, no injection"}
+  - {key: q_exp_2d_noinj, value: 0.5, precision: 0, where: "Eq. (pwrelax), d = 2", quantity: "relaxation exponent of <w^2>, 2D, no injection"}
+  - {key: q_exp_2d_inj, value: 0.5, precision: 0, where: "Eq. (mapping2), d = 2", quantity: "relaxation exponent of <w^2>, 2D, with injection"}
+  - {key: pwtails_bulk, value: 1.0, precision: 0, where: "Eq. (pwtails): gamma = alpha <n_c>", quantity: "gamma / (alpha <n_c>), amorphous bulk"}
+  - {key: pwtails_bottom, value: 1.0, precision: 0, where: "Eq. (pwtails): gamma = alpha <n_c>", quantity: "gamma / (alpha <n_c>), amorphous bottom"}

@@ -97,6 +97,37 @@ def _extrapolated_limit(q: QModelResult, d: int, t_lo: int) -> summary.Value:
     return summary.Value(float(a.mean()), float(a.std(ddof=1) / np.sqrt(a.size)) if a.size > 1 else np.nan)
 
 
+def _mapping_exponent(d: int, t_lo: int, t_hi: int) -> float:
+    """Effective exponent on [t_lo, t_hi] of Eq. (mapping1) summed exactly:
+    (1/(t+1)) sum_{t'=1}^t t'^{-(d-1)/2} (the approximate mapping's own finite-t prediction)."""
+    t = np.arange(1, t_hi + 1)
+    s = np.cumsum(t ** (-(d - 1) / 2)) / (t + 1)
+    sel = t >= t_lo
+    return float(-np.polyfit(np.log(t[sel]), np.log(s[sel]), 1)[0])
+
+
+def qmodel_fits(q: dict[str, QModelResult]) -> pd.DataFrame:
+    """Top-down relaxation of <w^2> in the q-model (Sec. VII-B), fitted, not assumed:
+    the exponent theta of |<w^2>^(t) - limit| ~ t^-theta on the last resolved decade of depths
+    (Eqs. pwrelax, mapping2 predict (d-1)/2 without injection, 1/2 in 2D and log(t)/t in 3D
+    with injection), and the slope of t |<w^2>^(t) - 4/3| against ln t in 3D with injection."""
+    rows = []
+    for run, d, limit, inj in (("fig12_noinj", 3, 4 / 3, False), ("fig12_inj", 3, 4 / 3, True),
+                               ("fig12_2d_noinj", 2, 1.5, False), ("fig12_2d_inj", 2, 1.5, True)):
+        qq = q[run]
+        t_hi = resolved_depth(qq, limit, 5)
+        t_lo = max(5, t_hi // 10)
+        v = _relax_exponent(qq, limit, t_lo, t_hi)
+        predicted = 1.0 if (d == 3 and inj) else (d - 1) / 2
+        rows.append({"run": run, "fit": "exponent", "value": v.value, "err": v.err, "t_lo": t_lo, "t_hi": t_hi,
+                     "asymptotic_prediction": predicted,
+                     "mapping_prediction": _mapping_exponent(d, t_lo, t_hi) if inj else np.nan})
+    v = _log_slope(q["fig12_inj"], 4 / 3, 10)
+    rows.append({"run": "fig12_inj", "fit": "slope of t|dev| vs ln t", "value": v.value, "err": v.err, "t_lo": 10,
+                 "t_hi": q["fig12_inj"].w2.shape[1] - 1, "asymptotic_prediction": np.nan, "mapping_prediction": np.nan})
+    return pd.DataFrame(rows)
+
+
 def _log_slope(q: QModelResult, limit: float, t_lo: int) -> summary.Value:
     """Slope of t |<w^2>^(t) - limit| against ln t for t >= t_lo (Eq. mapping2: log t growth in 3D)."""
     w2, err = q.w2_mean()
@@ -134,6 +165,9 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
     rho, err = summary.rho_nc(crys, "bulk")
     for k in (1, 2):
         put(f"rho_crystal_{k}", (rho[k], err[k]), f"n_c rule '{crys.config.nc_rule_bulk}'")
+    rho, err = summary.rho_nc(crys, "bottom")
+    for k in (1, 2):
+        put(f"rho_crystal_bottom_{k}", (rho[k], err[k]), f"n_c rule '{crys.config.nc_rule_bottom}'")
     t1 = table_one()
     alphas = []
     for _, row in t1.iterrows():
@@ -166,8 +200,10 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
     prof = summary.slice_profile(amor)
     k = summary.top_slice(amor)
     put("top_w2", (prof["w2"][k], prof["w2_err"][k]), f"slice {k} <= h < {k + 1} (topmost with >= half the bulk count)")
-    put("relax_depth_w2", summary.relaxation_depth(amor, "w2"), "scan down from the top surface")
-    put("relax_depth_f2", summary.relaxation_depth(amor, "f2"), "scan down from the top surface")
+    for key in ("w2", "f2"):
+        alt = ", ".join(f"{f:g}: {summary.relaxation_depth(amor, key, f).value:.1f}" for f in (0.8, 0.95, 0.99))
+        put(f"relax_depth_{key}", summary.relaxation_depth(amor, key),
+            f"scan down from the top surface; other fractions of the bulk excess {alt}")
     q3n, q3i, q2n, q2i = q["fig12_noinj"], q["fig12_inj"], q["fig12_2d_noinj"], q["fig12_2d_inj"]
     w2, err = q3n.w2_mean()
     deep = slice(int(0.9 * w2.size), None)
@@ -175,11 +211,18 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
     put("q_w2_2d", _extrapolated_limit(q2n, 2, 20), "fit a + b t^{-1/2}, t >= 20")
     w2i, erri = q3i.w2_mean()
     t10 = min(10, w2i.size - 1)
+    put("q_dev10_rel", (abs(w2i[t10] - 4 / 3) / (4 / 3), erri[t10] * 0.75), f"layer t = {t10}")
     put("q_dev10_inj", ((4 / 3 - w2i[t10]) / (1 / 3), erri[t10] * 3), f"layer t = {t10}")
-    for key, qq, lim in (("q_exp_3d_noinj", q3n, 4 / 3), ("q_exp_2d_noinj", q2n, 1.5), ("q_exp_2d_inj", q2i, 1.5)):
-        t_hi = resolved_depth(qq, lim, 5)
-        put(key, _relax_exponent(qq, lim, 5, t_hi), f"fit on 5 <= t <= {t_hi} (deviation > 3 SE)")
-    put("q_log_slope_3d_inj", _log_slope(q3i, 4 / 3, 10), "weighted fit on t >= 10 (paper: positive)")
+    w2d, errd = q2i.w2_mean()
+    put("q_dev10_rel_2d", (abs(w2d[t10] - 1.5) / 1.5, errd[t10] / 1.5), f"layer t = {t10}")
+    fits = qmodel_fits(q)
+    for key, run in (("q_exp_3d_noinj", "fig12_noinj"), ("q_exp_2d_noinj", "fig12_2d_noinj"),
+                     ("q_exp_2d_inj", "fig12_2d_inj")):
+        row = fits[(fits["run"] == run) & (fits["fit"] == "exponent")].iloc[0]
+        note = f"fit on the last resolved decade {row['t_lo']} <= t <= {row['t_hi']}"
+        if np.isfinite(row["mapping_prediction"]):
+            note += f"; Eq. (mapping1) summed exactly gives {row['mapping_prediction']:.3f} there"
+        put(key, (row["value"], row["err"]), note)
     for region in ("bulk", "bottom"):
         c = summary.tails_check(amor, region)
         ratio = c["gamma"].value / c["alpha_mean_nc"].value
@@ -226,8 +269,17 @@ def tail_rates(measurements: dict[str, EnsembleMeasurement]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def printed_precision(value: float) -> float:
+    """Half a unit of the last digit of a number as printed (0.52 -> 0.005, 46 -> 0.5)."""
+    text = repr(float(value))
+    decimals = len(text.split(".")[1].rstrip("0")) if "." in text else 0
+    return 0.5 * 10.0 ** (-decimals)
+
+
 def comparison_table(paper_values: list[dict], reproduced: dict[str, tuple[float, float, str]]) -> pd.DataFrame:
-    """One row per paper number: quantity, paper, reproduced, error, deviation (in errors)."""
+    """One row per paper number: quantity, paper value and its stated precision, reproduced
+    value, standard error, and the deviation in units of sqrt(std_error^2 + precision^2);
+    ``agrees`` when that is at most 2."""
     rows = []
     for item in paper_values:
         key = item["key"]
@@ -235,19 +287,26 @@ def comparison_table(paper_values: list[dict], reproduced: dict[str, tuple[float
             raise KeyError(f"paper_values.yaml: no reproduced value for key {key!r}")
         val, err, note = reproduced[key]
         paper = float(item["value"])
-        dev = (val - paper) / err if err and np.isfinite(err) and err > 0 else np.nan
+        prec = float(item.get("precision", printed_precision(paper)))
+        scale = np.hypot(err if np.isfinite(err) else 0.0, prec)
+        dev = (val - paper) / scale if scale > 0 else np.nan
         rows.append({"key": key, "quantity": item["quantity"], "where": item["where"], "paper": paper,
-                     "reproduced": val, "std_error": err, "deviation_sigma": dev, "method": note})
+                     "paper_precision": prec, "reproduced": val, "std_error": err, "deviation_sigma": dev,
+                     "agrees": bool(np.isfinite(dev) and abs(dev) <= 2.0), "method": note})
     return pd.DataFrame(rows)
 
 
 def to_markdown(df: pd.DataFrame) -> str:
     """A plain Markdown rendering (no optional dependencies)."""
-    cols = ["quantity", "where", "paper", "reproduced", "std_error", "deviation_sigma"]
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    cols = ["quantity", "where", "paper", "± stated", "reproduced", "std_error", "deviation", "agrees"]
+    n_agree = int(df["agrees"].sum())
+    lines = [f"{n_agree} of {len(df)} numbers agree within two combined uncertainties "
+             "(deviation = (reproduced - paper) / sqrt(std_error^2 + stated precision^2)).", "",
+             "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for _, r in df.iterrows():
-        cells = [str(r["quantity"]), str(r["where"]), f"{r['paper']:.4g}", f"{r['reproduced']:.4g}",
-                 f"{r['std_error']:.2g}" if np.isfinite(r["std_error"]) else "-",
-                 f"{r['deviation_sigma']:+.1f}" if np.isfinite(r["deviation_sigma"]) else "-"]
+        cells = [str(r["quantity"]), str(r["where"]), f"{r['paper']:.4g}", f"{r['paper_precision']:.2g}",
+                 f"{r['reproduced']:.4g}", f"{r['std_error']:.2g}" if np.isfinite(r["std_error"]) else "-",
+                 f"{r['deviation_sigma']:+.1f}" if np.isfinite(r["deviation_sigma"]) else "-",
+                 "yes" if r["agrees"] else "**no**"]
         lines.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
     return "\n".join(lines) + "\n"

@@ -3,7 +3,8 @@
 TABLES = {
     "table1": ["results/tables/table1_rubber.csv", "results/tables/table1_rubber.tex"],
     "table2": ["results/tables/table2_ncnb.csv", "results/tables/table2_ncnb.tex"],
-    "comparison": ["results/tables/paper_comparison.csv", "results/tables/paper_comparison.md"],
+    "comparison": ["results/tables/paper_comparison.csv", "results/tables/paper_comparison.md",
+                   "results/tables/qmodel_relaxation.csv"],
     "analysis_tables": ["results/tables/nc_rule_sensitivity.csv", "results/tables/tail_rates.csv"],
 }
 ALL_TABLES = [p for outs in TABLES.values() for p in outs]
@@ -53,6 +54,7 @@ rule comparison:
     output:
         report(TABLES["comparison"][0], caption="../report/comparison.rst", category="Tables"),
         TABLES["comparison"][1],
+        report(TABLES["comparison"][2], caption="../report/qmodel_relaxation.rst", category="Tables"),
     params:
         table="comparison",
     log:

@@ -47,6 +47,7 @@ with rule_log(snakemake) as log:
         df = reproduction.comparison_table(paper, rep)
         write(out[0], df.to_csv(index=False))
         write(out[1], "# Paper values versus this reproduction\n\n" + reproduction.to_markdown(df))
+        write(out[2], reproduction.qmodel_fits(q).to_csv(index=False))
     elif table == "analysis_tables":
         ms = {k: EnsembleMeasurement.load(inp[k]) for k in ("amorphous", "crystalline")}
         write(out[0], reproduction.rule_sensitivity(ms).to_csv(index=False))
