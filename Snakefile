@@ -26,6 +26,12 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/tables.smk"
 
 
+onstart:
+    # compile the numba kernels once, before parallel jobs (on a cluster: on the submit host)
+    # would race to compile them into the shared cache
+    granstat.warm_up()
+
+
 rule all:
     default_target: True
     input:

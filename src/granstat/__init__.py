@@ -16,3 +16,16 @@ qmodel     the q-model with random connectivity and injection (Secs. VI-VII)
 """
 
 __version__ = "0.1.0"
+
+
+def warm_up() -> None:
+    """Compile every numba kernel of granstat into its on-disk cache (``cache=True``).
+
+    Parallel processes that compile the same kernels for the first time race on
+    the cache files; the workflow calls this once, before any job starts."""
+    from .engine import PackingParams, make_packing
+    from .qmodel import QModel
+
+    make_packing(PackingParams(n=20, width=5.0), seed=0)
+    for lattice in ("2d", "2d3", "3d"):
+        QModel(lattice=lattice, p=0.0 if lattice == "2d" else 0.3).run(3, 8, seed=0)

@@ -1,6 +1,5 @@
 # Helpers shared by all rule files -- config validation, batches, parameters.
 import math
-from pathlib import Path
 
 import granstat
 from snakemake.utils import validate
@@ -82,8 +81,7 @@ def figure_outputs(name):
 _check_config(config)
 
 ENSEMBLES = list(config["ensembles"])
-# the library's sources: the numba cache is rebuilt (once, by warm_numba) when they change
-LIBRARY_SOURCES = sorted(str(p) for p in Path(granstat.__file__).parent.glob("*.py"))
+
 QMODEL_RUNS = ["fig10", "fig12_inj", "fig12_noinj", "fig12_2d_inj", "fig12_2d_noinj"]
 
 

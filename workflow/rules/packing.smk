@@ -1,25 +1,7 @@
 # Ensemble generation (Sec. II-A): one job per batch of realizations.
 
 
-rule warm_numba:
-    """Compile every numba kernel once into the cache before parallel jobs start
-    (concurrent first compilations race on the cache files).  Reruns when the library
-    changes; its consumers take the flag as ancient() so that alone reruns nothing."""
-    input:
-        LIBRARY_SOURCES,
-    output:
-        touch("results/.numba_warm"),
-    log:
-        "results/logs/warm_numba.log",
-    conda:
-        CONDA_ENV
-    script:
-        "../scripts/warm_numba.py"
-
-
 rule pack:
-    input:
-        ancient(rules.warm_numba.output[0]),
     output:
         "results/packings/{ensemble}/batch{batch}.h5",
     params:

@@ -2,8 +2,6 @@
 
 
 rule qmodel:
-    input:
-        ancient(rules.warm_numba.output[0]),
     output:
         "results/qmodel/{run}.h5",
     params:
