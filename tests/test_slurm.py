@@ -49,7 +49,7 @@ def slurm_cluster(tmp_path_factory):
                               "--no-deps", "--target", str(plugin_dir), *PLUGINS], capture_output=True, text=True)
         assert pip.returncode == 0, pip.stderr[-3000:]
         print(f"\nSLURM cluster up in {time.perf_counter() - t0:.1f} s (state in {state})")
-        yield {"PYTHONPATH": str(plugin_dir)}
+        yield {"PYTHONPATH": os.pathsep.join(filter(None, [str(plugin_dir), os.environ.get("PYTHONPATH")]))}
     finally:
         subprocess.run(["bash", str(script), "stop", str(state)], capture_output=True, text=True, timeout=120)
 
@@ -57,7 +57,7 @@ def slurm_cluster(tmp_path_factory):
 def test_workflow_runs_through_sbatch_and_matches_a_local_run(tmp_path, slurm_cluster, reference_run):
     wd = _copy_workflow(tmp_path)
     t0 = time.perf_counter()
-    res = _snakemake(wd, *SLURM_ARGS, "all", "--configfile", "config/ci.yaml", timeout=1800, env=slurm_cluster)
+    res = _snakemake(wd, "all", *SLURM_ARGS, "--configfile", "config/ci.yaml", timeout=1800, env=slurm_cluster)
     elapsed = time.perf_counter() - t0
     out = res.stdout + res.stderr
     assert res.returncode == 0, out[-5000:]

@@ -327,7 +327,8 @@ def fig11(m: EnsembleMeasurement) -> plt.Figure:
         ok = np.isfinite(prof[key]) & (prof["count"] > 1)
         ax.errorbar(prof["h"][ok], prof[key][ok], yerr=np.nan_to_num(prof[key + "_err"][ok]), fmt="o", mfc="none",
                     color="k", ms=3, elinewidth=0.6)
-        ax.annotate("top", xy=(top.value, 1.0), xytext=(top.value, 1.08), ha="center",
+        ax.annotate(f"top, h = {top.value:.1f}", xy=(top.value, 0.02), xycoords=("data", "axes fraction"),
+                    xytext=(top.value - 8, 0.25), textcoords=("data", "axes fraction"), ha="center",
                     arrowprops=dict(arrowstyle="->"))
         ax.set_xlabel("$h$")
         ax.set_ylabel(lab)

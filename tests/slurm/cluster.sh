@@ -31,17 +31,19 @@ if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
   apt-get update -qq >/dev/null
   apt-get install -y -qq --no-install-recommends slurm-wlm munge >/dev/null
 fi
-mkdir -p "$dir"/{spool/ctld,spool/d,log,munge}
-chown munge:munge "$dir/munge"
+mkdir -p "$dir"/{spool/ctld,spool/d,log}
+# munged runs as the munge user, which cannot enter a root-only $dir: its files live in /run/munge
+mdir=/run/munge
+mkdir -p "$mdir"; chown munge:munge "$mdir"
 # munge: a fresh key, the daemon as the munge user
 if [ ! -s /etc/munge/munge.key ]; then
   dd if=/dev/urandom of=/etc/munge/munge.key bs=1024 count=1 status=none
   chown munge:munge /etc/munge/munge.key; chmod 400 /etc/munge/munge.key
 fi
-mkdir -p /run/munge; chown munge:munge /run/munge
-su -s /bin/sh munge -c "munged --force --socket=/run/munge/munge.socket.2 --pid-file=$dir/munge/munged.pid --log-file=$dir/munge/munged.log"
-for _ in $(seq 50); do [ -s "$dir/munge/munged.pid" ] && break; sleep 0.1; done
-cp "$dir/munge/munged.pid" "$dir/munged.pid"
+rm -f "$mdir/granstat-munged.pid"
+su -s /bin/sh munge -c "munged --force --socket=$mdir/munge.socket.2 --pid-file=$mdir/granstat-munged.pid --log-file=$mdir/granstat-munged.log"
+for _ in $(seq 50); do [ -s "$mdir/granstat-munged.pid" ] && break; sleep 0.1; done
+cp "$mdir/granstat-munged.pid" "$dir/munged.pid"
 cpus=$(nproc)
 mem=$(( $(awk '/MemTotal/ {print $2}' /proc/meminfo) / 1024 - 1024 ))
 host=$(hostname -s)
