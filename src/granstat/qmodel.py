@@ -231,7 +231,7 @@ class QModelResult:
     """Per-layer results of one or more q-model realizations (read-only arrays).
 
     ``w2[r, t]`` and ``qw2[r, t]`` are per realization ``r``; histograms and
-    ``rho`` counts are summed over realizations (mergeable by addition).
+    ``rho`` counts are summed over realizations.
     """
 
     lattice: str
@@ -279,16 +279,6 @@ class QModelResult:
         r = self.realizations
         sem = self.w2.std(axis=0, ddof=1) / np.sqrt(r) if r > 1 else np.full(self.w2.shape[1], np.nan)
         return self.w2.mean(axis=0), sem
-
-    def merge(self, other: QModelResult) -> QModelResult:
-        """Combine two results of the same model (realizations add)."""
-        for key in ("lattice", "injection", "p", "p_bottom", "sites"):
-            if getattr(self, key) != getattr(other, key):
-                raise ValueError(f"cannot merge q-model results with different {key}")
-        return QModelResult(self.lattice, self.injection, self.p, self.p_bottom, self.sites, self.w_edges,
-                            self.qw_edges, self.w_hist + other.w_hist, self.qw_hist + other.qw_hist,
-                            np.vstack([self.w2, other.w2]), np.vstack([self.qw2, other.qw2]),
-                            np.vstack([self.total, other.total]), self.rho_counts + other.rho_counts)
 
 
 @dataclass(frozen=True)
