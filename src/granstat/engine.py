@@ -589,26 +589,17 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "") -> Packin
     """
     rng = np.random.default_rng(seed)
     pos, vel, radius = initial_gas(params, rng)
-    x = np.ascontiguousarray(pos[:, 0])
-    z = np.ascontiguousarray(pos[:, 1])
-    vx = np.ascontiguousarray(vel[:, 0])
-    vz = np.ascontiguousarray(vel[:, 1])
-    mass = np.asarray(units.mass_of_radius(radius))
+    x, z, vx, vz, radius, mass, kn_wall = _state_arrays(pos, vel, radius, params)
     e_star = params.e_star
-    kn_wall = np.asarray(units.hertz_prefactor(e_star, radius), dtype=np.float64)
     n = params.n
     cap = 16 * n
-    nb_start = np.zeros(n + 1, dtype=np.int64)
     fstate = np.array([params.dt, params.fire_alpha0, np.inf, np.inf])
     istate = np.zeros(6, dtype=np.int64)
     fire_par = np.array([params.fire_alpha0, params.fire_f_inc, params.fire_f_dec, params.fire_f_alpha,
                          float(params.fire_n_min), params.fire_dt_min_fraction * params.dt])
     z_ceiling = 2.0 * params.gas_height + 50.0
     while True:
-        nb_j = np.zeros(cap, dtype=np.int64)
-        nb_shift = np.zeros(cap)
-        nb_sumr = np.zeros(cap)
-        nb_kn = np.zeros(cap)
+        nb_start, nb_j, nb_shift, nb_sumr, nb_kn = _neighbor_buffers(n, cap)
         status = _run_kernel(x, z, vx, vz, radius, mass, kn_wall, e_star, params.width, params.skin,
                              params.damping_time, params.dt, params.fire_dt_max, params.protocol == "fire",
                              params.settle_ke, params.ke_tol, params.force_tol, params.hold_checks,
@@ -655,28 +646,31 @@ def net_force_residual(packing: Packing) -> np.ndarray:
 # Low-level access for tests and users: forces, fixed-length MD, energy
 # ----------------------------------------------------------------------------
 
-def _prepare(position: np.ndarray, radius: np.ndarray, params: PackingParams):
-    x = np.ascontiguousarray(position[:, 0], dtype=np.float64).copy()
-    z = np.ascontiguousarray(position[:, 1], dtype=np.float64).copy()
+def _state_arrays(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray, params: PackingParams):
+    """Fresh contiguous (x, z, vx, vz, radius, mass, k_n of the wall) for the kernels."""
+    def col(a, k):
+        return np.ascontiguousarray(a[:, k], dtype=np.float64).copy()
+
     radius = np.ascontiguousarray(radius, dtype=np.float64)
     mass = np.asarray(units.mass_of_radius(radius), dtype=np.float64)
     kn_wall = np.asarray(units.hertz_prefactor(params.e_star, radius), dtype=np.float64)
-    n = radius.size
-    cap = max(64, 32 * n)
-    nb = (np.zeros(n + 1, np.int64), np.zeros(cap, np.int64), np.zeros(cap), np.zeros(cap), np.zeros(cap))
-    return x, z, radius, mass, kn_wall, nb
+    return col(position, 0), col(position, 1), col(velocity, 0), col(velocity, 1), radius, mass, kn_wall
+
+
+def _neighbor_buffers(n: int, cap: int):
+    """(nb_start, nb_j, nb_shift, nb_sumr, nb_kn) for a Verlet list of at most ``cap`` pairs."""
+    return np.zeros(n + 1, np.int64), np.zeros(cap, np.int64), np.zeros(cap), np.zeros(cap), np.zeros(cap)
 
 
 def compute_forces(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray, params: PackingParams,
                    damping: bool = True) -> np.ndarray:
     """Total force (contacts, wall, gravity) on each particle, shape (N, 2),
     exactly as the MD kernel computes it."""
-    x, z, radius, mass, kn_wall, (s, j, sh, sr, kn) = _prepare(position, radius, params)
+    x, z, vx, vz, radius, mass, kn_wall = _state_arrays(position, velocity, radius, params)
+    s, j, sh, sr, kn = _neighbor_buffers(radius.size, max(64, 32 * radius.size))
     xr, zr = np.empty_like(x), np.empty_like(z)
     if _build_neighbors(x, z, radius, params.width, params.skin, s, j, sh, sr, kn, params.e_star, xr, zr) < 0:
         raise RuntimeError("neighbour list overflow")
-    vx = np.ascontiguousarray(velocity[:, 0], dtype=np.float64)
-    vz = np.ascontiguousarray(velocity[:, 1], dtype=np.float64)
     fx, fz = np.zeros_like(x), np.zeros_like(z)
     _forces(x, z, vx, vz, radius, mass, kn_wall, s, j, sh, sr, kn, params.damping_time if damping else 0.0, fx, fz)
     return np.column_stack([fx, fz])
@@ -687,9 +681,8 @@ def simulate(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray, par
     """Run ``steps`` steps of the MD kernel (velocity Verlet, the packing's
     forces, damping from ``params``) from the given state; returns the final
     (position, velocity).  Raises :class:`PackingError` if the state blows up."""
-    x, z, radius, mass, kn_wall, (s, j, sh, sr, kn) = _prepare(position, radius, params)
-    vx = np.ascontiguousarray(velocity[:, 0], dtype=np.float64).copy()
-    vz = np.ascontiguousarray(velocity[:, 1], dtype=np.float64).copy()
+    x, z, vx, vz, radius, mass, kn_wall = _state_arrays(position, velocity, radius, params)
+    s, j, sh, sr, kn = _neighbor_buffers(radius.size, max(64, 32 * radius.size))
     dt = params.dt if dt is None else float(dt)
     fstate = np.array([dt, 0.0, np.inf, np.inf])
     istate = np.zeros(6, dtype=np.int64)
