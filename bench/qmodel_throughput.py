@@ -1,9 +1,15 @@
 """q-model throughput: site-updates per second, one thread and all cores.
 
 Prints the 3D model with and without random connectivity (p = 0.3), on one
-thread and on all cores, and the ratio.  Usage: python bench/qmodel_throughput.py [L] [layers]
+thread and on all cores.  Each figure is measured ``repeats`` times,
+interleaved, and the best and the median are printed: on a shared virtual
+machine single runs scatter by up to a factor 1.5 (steal time), and the best
+of several is the closest to what the code can do.
+
+Usage: python bench/qmodel_throughput.py [L] [layers] [repeats]
 """
 
+import statistics
 import sys
 import time
 
@@ -13,7 +19,6 @@ from granstat.qmodel import QModel
 
 
 def rate(model: QModel, layers: int, size: int) -> float:
-    model.run(3, 8, seed=0)  # compile outside the timing
     t0 = time.perf_counter()
     model.run(layers, size, seed=1)
     return model.sites_per_layer(size) * layers / (time.perf_counter() - t0)
@@ -21,17 +26,30 @@ def rate(model: QModel, layers: int, size: int) -> float:
 
 def main() -> None:
     size = int(sys.argv[1]) if len(sys.argv) > 1 else 512
-    layers = int(sys.argv[2]) if len(sys.argv) > 2 else 200
+    layers = int(sys.argv[2]) if len(sys.argv) > 2 else 100
+    repeats = int(sys.argv[3]) if len(sys.argv) > 3 else 5
     cores = numba.config.NUMBA_NUM_THREADS
-    print(f"3D q-model, {size}x{size} sites per layer, {layers} layers, {cores} cores available")
+    print(f"3D q-model with injection, {size}x{size} sites per layer, {layers} layers, "
+          f"{repeats} repeats, {cores} cores available")
+    cases = [(p, threads) for p in (0.0, 0.3) for threads in (1, cores)]
+    models = {p: QModel(lattice="3d", p=p, injection=True) for p in (0.0, 0.3)}
+    t0 = time.perf_counter()
+    for model in models.values():
+        model.run(3, 8, seed=0)  # compile (or load from the cache) outside the timing
+    print(f"  compile/load: {time.perf_counter() - t0:.1f} s")
+    rates = {case: [] for case in cases}
+    for _ in range(repeats):
+        for p, threads in cases:
+            numba.set_num_threads(threads)
+            rates[p, threads].append(rate(models[p], layers, size))
+    numba.set_num_threads(cores)
+    for p, threads in cases:
+        r = rates[p, threads]
+        print(f"  p={p:.1f} {threads} thread(s): best {max(r):.3g}, median {statistics.median(r):.3g} "
+              f"site-updates/s ({max(r) / threads:.3g} per core)")
     for p in (0.0, 0.3):
-        model = QModel(lattice="3d", p=p, injection=True)
-        numba.set_num_threads(1)
-        one = rate(model, layers, size)
-        numba.set_num_threads(cores)
-        many = rate(model, layers, size)
-        print(f"  p={p:.1f}: {one:.3g} site-updates/s on 1 thread, {many:.3g} on {cores} threads "
-              f"(x{many / one:.2f})")
+        print(f"  p={p:.1f}: {cores} threads / 1 thread = x{max(rates[p, cores]) / max(rates[p, 1]):.2f} (best)")
+    print(f"  p=0.3 / p=0.0 on 1 thread = {max(rates[0.3, 1]) / max(rates[0.0, 1]):.2f} (best)")
 
 
 if __name__ == "__main__":

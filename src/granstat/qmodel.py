@@ -66,124 +66,165 @@ def _uniform_pair(key, site, draw):
 
 
 @numba.njit(inline="always")
-def _child(kind, L, s, k):
-    if kind == 0:  # 2d, N = 2
-        return (s + k) % L
-    if kind == 1:  # 2d3
-        return (s + k - 1 + L) % L
-    a = s // L
-    b = s % L
-    if k == 1:
-        a = (a + 1) % L
-    elif k == 2:
-        b = (b + 1) % L
-    return a * L + b
+def _draw_q(nb, key, s, p):
+    """The q's of site ``s`` (Dirichlet(1, ..., 1) over its ``nb`` bonds) and
+    its number of bonds.  With probability ``p`` (``nb = 3`` only) one bond,
+    chosen at random, is cut (q = -1) and the other two share the weight as
+    ``(u, 1 - u)`` (Sec. VI-B).
+
+    Branch-free (``_blend``): the cut decision is random, so as a branch it
+    is mispredicted about 2p(1 - p) of the time, which cost a third of the
+    throughput at p = 0.3."""
+    if nb == 2:
+        u = _uniform(key, s, 0)
+        return u, 1.0 - u, -1.0, 2
+    u1, u2 = _uniform_pair(key, s, 0)
+    lo = min(u1, u2)
+    hi = max(u1, u2)
+    if p == 0.0:  # the same in every site of the layer: predicted
+        return lo, hi - lo, 1.0 - hi, 3
+    u3, u4 = _uniform_pair(key, s, 1)
+    cut = 1.0 * (u3 < p)
+    which = min(int(u4 * 3.0), 2)
+    c0 = 1.0 * (which == 0)
+    c1 = 1.0 * (which == 1)
+    c2 = 1.0 * (which == 2)
+    q0 = _blend(lo, _blend(u1, -1.0, c0), cut)
+    q1 = _blend(hi - lo, _blend(_blend(1.0 - u1, u1, c0), -1.0, c1), cut)
+    q2 = _blend(1.0 - hi, _blend(1.0 - u1, -1.0, c2), cut)
+    return q0, q1, q2, 3 - int(u3 < p)
 
 
 @numba.njit(inline="always")
-def _parent(kind, L, s, k):
+def _blend(a, b, f):
+    """``a`` if ``f == 0.0``, ``b`` if ``f == 1.0``, exactly (for finite a, b),
+    without a branch."""
+    return a * (1.0 - f) + b * f
+
+
+@numba.njit(inline="always")
+def _parents(kind, L, nsites, s, b):
+    """The sites of the layer above whose bond ``k`` = 0, 1, 2 ends on ``s``.
+
+    ``b`` is the position of ``s`` inside its row (``s % L``; 3D site
+    ``(a, b)`` has index ``a L + b``), passed in so that no division is needed.
+    2d: site i feeds i (k = 0) and i + 1 (k = 1).  2d3: i - 1, i, i + 1.
+    3d: (a, b), (a + 1, b), (a, b + 1)."""
     if kind == 0:
-        return (s - k + L) % L
+        return s, s - 1 + (nsites if s == 0 else 0), s
     if kind == 1:
-        return (s - k + 1 + L) % L
-    a = s // L
-    b = s % L
-    if k == 1:
-        a = (a - 1 + L) % L
-    elif k == 2:
-        b = (b - 1 + L) % L
-    return a * L + b
+        return s + 1 - (nsites if s == nsites - 1 else 0), s, s - 1 + (nsites if s == 0 else 0)
+    return s, s - L + (nsites if s < L else 0), s - 1 + (L if b == 0 else 0)
 
 
 @numba.njit(parallel=True, cache=True)
 def _run(kind, nb, L, nsites, layers, p_layer, injection, key0, w_edges_max, qw_edges_max, nbins,
          w_hist, qw_hist, w2, qw2, total, rho):
+    """One realization, one pass over the sites per layer.
+
+    The pass for layer ``t`` records the statistics of layer ``t`` at site
+    ``s``, computes ``W`` of site ``s`` in layer ``t + 1`` from its parents
+    (Eq. qmodeldef) and draws the q's of site ``s`` in layer ``t + 1``; the
+    normalisations it needs (<W>_t and the number of bonds of layer t) come
+    from the previous pass.  Partial sums are kept per chunk of sites and
+    reduced in chunk order, so the result does not depend on the threads."""
     W = np.ones(nsites)
     Wn = np.empty(nsites)
     q = np.empty((nsites, nb))
+    qn = np.empty((nsites, nb))
     nchunks = (nsites + _CHUNK - 1) // _CHUNK
     part_sum = np.zeros(nchunks)
     part_w2 = np.zeros(nchunks)
     part_qw2 = np.zeros(nchunks)
     part_nbond = np.zeros(nchunks, dtype=np.int64)
     part_wh = np.zeros((nchunks, nbins + 1), dtype=np.int64)
-    part_qh = np.zeros((nchunks, nbins + 1), dtype=np.int64)
+    part_qh = np.zeros((nchunks, nbins + 2), dtype=np.int64)  # last bin: cut bonds, discarded
     part_rho = np.zeros((nchunks, nb + 1), dtype=np.int64)
     mg = 1.0 if injection else 0.0
     wscale = nbins / w_edges_max
     qscale = nbins / qw_edges_max
-    for c in range(nchunks):
-        part_sum[c] = 0.0
+    # q's of the top layer
+    key = _mix(key0 + _U64(1) * _U64(0xA24BAED4963EE407))
+    for c in numba.prange(nchunks):
+        nbond = 0
+        for s in range(c * _CHUNK, min((c + 1) * _CHUNK, nsites)):
+            q0, q1, q2, n = _draw_q(nb, key, s, p_layer[0])
+            q[s, 0] = q0
+            q[s, 1] = q1
+            if nb == 3:
+                q[s, 2] = q2
+            nbond += n
+        part_nbond[c] = nbond
     tot = float(nsites)
     for t in range(layers):
-        key = _mix(key0 + _U64(t + 1) * _U64(0xA24BAED4963EE407))
-        p = p_layer[t]
-        mean_w = tot / nsites
-        inv_mean = 1.0 / mean_w
-        # 1. q's of layer t (cut bonds get q = -1)
-        for c in numba.prange(nchunks):
-            s0 = c * _CHUNK
-            s1 = min(s0 + _CHUNK, nsites)
-            nbond = 0
-            for s in range(s0, s1):
-                if nb == 2:
-                    u = _uniform(key, s, 0)
-                    q[s, 0] = u
-                    q[s, 1] = 1.0 - u
-                    nbond += 2
-                else:
-                    u1, u2 = _uniform_pair(key, s, 0)
-                    lo = min(u1, u2)
-                    hi = max(u1, u2)
-                    u3 = 1.0
-                    u4 = 0.0
-                    if p > 0.0:
-                        u3, u4 = _uniform_pair(key, s, 1)
-                    if u3 < p:
-                        # cut bond `cut`; the other two share the weight as (u1, 1 - u1)
-                        cut = min(int(u4 * 3.0), 2)
-                        q[s, 0] = -1.0 if cut == 0 else u1
-                        q[s, 1] = -1.0 if cut == 1 else (u1 if cut == 0 else 1.0 - u1)
-                        q[s, 2] = -1.0 if cut == 2 else 1.0 - u1
-                        nbond += 2
-                    else:
-                        q[s, 0] = lo
-                        q[s, 1] = hi - lo
-                        q[s, 2] = 1.0 - hi
-                        nbond += 3
-            part_nbond[c] = nbond
         nbonds = 0
         for c in range(nchunks):
             nbonds += part_nbond[c]
+        mean_w = tot / nsites
+        inv_mean = 1.0 / mean_w
         # bond quantity q w with w = W/<W>; its mean over bonds is nsites / nbonds
         inv_mean_qw = nbonds / nsites
-        # 2. statistics of layer t
+        last = t == layers - 1
+        keyn = _mix(key0 + _U64(t + 2) * _U64(0xA24BAED4963EE407))
+        pn = p_layer[t + 1] if not last else 0.0
         for c in numba.prange(nchunks):
             s0 = c * _CHUNK
             s1 = min(s0 + _CHUNK, nsites)
             a2 = 0.0
             b2 = 0.0
+            acc = 0.0
+            nbond = 0
             for b in range(nbins + 1):
                 part_wh[c, b] = 0
                 part_qh[c, b] = 0
+            for k in range(nb + 1):
+                part_rho[c, k] = 0
+            b = s0 % L
             for s in range(s0, s1):
+                # statistics of layer t
                 w = W[s] * inv_mean
                 a2 += w * w
                 ib = int(w * wscale)
-                if ib > nbins:
-                    ib = nbins
-                part_wh[c, ib] += 1
-                for k in range(nb):
+                part_wh[c, min(ib, nbins)] += 1
+                for k in range(nb):  # cut bonds (q < 0) go to the discarded bin, branch-free
                     qq = q[s, k]
-                    if qq >= 0.0:
-                        qw = qq * w
-                        b2 += qw * qw
-                        ib = int(qw * inv_mean_qw * qscale)
-                        if ib > nbins:
-                            ib = nbins
-                        part_qh[c, ib] += 1
+                    qw = qq * w
+                    kept = qq >= 0.0
+                    b2 += (1.0 * kept) * (qw * qw)
+                    ib = min(int(qw * inv_mean_qw * qscale), nbins)
+                    part_qh[c, kept * ib + (1 - kept) * (nbins + 1)] += 1
+                if not last:
+                    # W of layer t + 1 from the parents, counting incoming bonds n_c
+                    p0, p1, p2 = _parents(kind, L, nsites, s, b)
+                    v = mg
+                    nc = 0
+                    qq = q[p0, 0]
+                    v += (1.0 * (qq >= 0.0)) * (qq * W[p0])
+                    nc += qq >= 0.0
+                    qq = q[p1, 1]
+                    v += (1.0 * (qq >= 0.0)) * (qq * W[p1])
+                    nc += qq >= 0.0
+                    if nb == 3:
+                        qq = q[p2, 2]
+                        v += (1.0 * (qq >= 0.0)) * (qq * W[p2])
+                        nc += qq >= 0.0
+                    Wn[s] = v
+                    acc += v
+                    part_rho[c, nc] += 1
+                    # q's of layer t + 1
+                    q0, q1, q2, n = _draw_q(nb, keyn, s, pn)
+                    qn[s, 0] = q0
+                    qn[s, 1] = q1
+                    if nb == 3:
+                        qn[s, 2] = q2
+                    nbond += n
+                b += 1
+                if b == L:
+                    b = 0
             part_w2[c] = a2
             part_qw2[c] = b2
+            part_sum[c] = acc
+            part_nbond[c] = nbond
         a2 = 0.0
         b2 = 0.0
         for c in range(nchunks):
@@ -195,34 +236,15 @@ def _run(kind, nb, L, nsites, layers, p_layer, injection, key0, w_edges_max, qw_
         w2[t] = a2 / nsites
         qw2[t] = b2 / nbonds
         total[t] = tot
-        if t == layers - 1:
+        if last:
             break
-        # 3. propagate to layer t+1, counting incoming bonds n_c
-        for c in numba.prange(nchunks):
-            s0 = c * _CHUNK
-            s1 = min(s0 + _CHUNK, nsites)
-            acc = 0.0
-            for k in range(nb + 1):
-                part_rho[c, k] = 0
-            for s in range(s0, s1):
-                v = mg
-                nc = 0
-                for k in range(nb):
-                    ps = _parent(kind, L, s, k)
-                    qq = q[ps, k]
-                    if qq >= 0.0:
-                        v += qq * W[ps]
-                        nc += 1
-                Wn[s] = v
-                acc += v
-                part_rho[c, nc] += 1
-            part_sum[c] = acc
         tot = 0.0
         for c in range(nchunks):
             tot += part_sum[c]
             for k in range(nb + 1):
                 rho[t + 1, k] += part_rho[c, k]
         W, Wn = Wn, W
+        q, qn = qn, q
     return 0
 
 
