@@ -244,13 +244,26 @@ def _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb
     Wraps ``x`` into [0, width) first.  The lateral image shift of each pair is
     stored, so the list stays valid while particles move less than skin/2.
     Returns the number of pairs, or -1 if ``nb_j`` is too small.
+
+    The cells are a counting sort: the members of each cell lie contiguously
+    in *descending* index order, so the scan for partners ``j > i`` in a cell
+    stops at the first ``j <= i``.  The pairs of each ``i`` come in a fixed
+    order (cell offsets dz, dx = -1, 0, 1, then descending ``j``), which fixes
+    the summation order of the forces and so the trajectory, bit for bit.
     """
     n = x.shape[0]
     r_max = 0.0
     z_lo = 1e300
     z_hi = -1e300
     for i in range(n):
-        xi = x[i] % width
+        xi = x[i]
+        # one period at most since the last rebuild; the branches give the same bits as %
+        if xi < 0.0 and xi >= -width:
+            xi += width
+        elif xi >= width and xi < 2.0 * width:
+            xi -= width
+        elif not (0.0 <= xi < width):
+            xi = xi % width
         x[i] = xi
         x_ref[i] = xi
         z_ref[i] = z[i]
@@ -264,8 +277,9 @@ def _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb
     ncx = int(width // cell)
     cw = width / ncx
     ncz = int((z_hi - z_lo) // cell) + 1
-    head = np.full(ncx * ncz, -1, dtype=np.int64)
-    nxt = np.empty(n, dtype=np.int64)
+    ncell = ncx * ncz
+    cell_start = np.zeros(ncell + 1, dtype=np.int64)
+    members = np.empty(n, dtype=np.int64)
     cx = np.empty(n, dtype=np.int64)
     cz = np.empty(n, dtype=np.int64)
     for i in range(n):
@@ -277,13 +291,21 @@ def _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb
             iz = ncz - 1
         cx[i] = ix
         cz[i] = iz
-        c = iz * ncx + ix
-        nxt[i] = head[c]
-        head[c] = i
+        cell_start[iz * ncx + ix + 1] += 1
+    for c in range(ncell):
+        cell_start[c + 1] += cell_start[c]
+    fill = cell_start[:-1].copy()
+    for i in range(n - 1, -1, -1):
+        c = cz[i] * ncx + cx[i]
+        members[fill[c]] = i
+        fill[c] += 1
     cap = nb_j.shape[0]
     k = 0
     for i in range(n):
         nb_start[i] = k
+        xi = x[i]
+        zi = z[i]
+        ri = r[i]
         for dzc in range(-1, 2):
             jz = cz[i] + dzc
             if jz < 0 or jz >= ncz:
@@ -297,21 +319,22 @@ def _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb
                 elif jx >= ncx:
                     jx -= ncx
                     shift = width
-                j = head[jz * ncx + jx]
-                while j >= 0:
-                    if j > i:
-                        dx = x[j] + shift - x[i]
-                        dz = z[j] - z[i]
-                        rc = r[i] + r[j] + skin
-                        if dx * dx + dz * dz < rc * rc:
-                            if k >= cap:
-                                return -1
-                            nb_j[k] = j
-                            nb_shift[k] = shift
-                            nb_sumr[k] = r[i] + r[j]
-                            nb_kn[k] = (4.0 / 3.0) * e_star * math.sqrt(r[i] * r[j] / (r[i] + r[j]))
-                            k += 1
-                    j = nxt[j]
+                c = jz * ncx + jx
+                for a in range(cell_start[c], cell_start[c + 1]):
+                    j = members[a]
+                    if j <= i:
+                        break
+                    dx = x[j] + shift - xi
+                    dz = z[j] - zi
+                    rc = ri + r[j] + skin
+                    if dx * dx + dz * dz < rc * rc:
+                        if k >= cap:
+                            return -1
+                        nb_j[k] = j
+                        nb_shift[k] = shift
+                        nb_sumr[k] = ri + r[j]
+                        nb_kn[k] = (4.0 / 3.0) * e_star * math.sqrt(ri * r[j] / (ri + r[j]))
+                        k += 1
     nb_start[n] = k
     return k
 
