@@ -212,3 +212,40 @@ def test_wall_force_estimator_recovers_a_known_mixture():
     assert pure.gamma == pytest.approx(1.0, abs=max(3 * pure.gamma_err, 0.03))
     with pytest.raises(ValueError, match="at least 10"):
         estimate_from_wall_forces(np.ones(3))
+
+
+def _exponential_histogram(rng, scale: float, realizations: int = 200, samples: int = 400) -> Histogram:
+    h = Histogram.empty(np.linspace(0.0, 4.0, 41))
+    for _ in range(realizations):
+        h.add_realization(rng.gamma(scale, 1.0 / scale, size=samples))
+    return h
+
+
+def test_histogram_chi2_is_about_one_per_bin_for_one_distribution_and_large_for_two():
+    from granstat.stats import histogram_chi2
+
+    rng = np.random.default_rng(7)
+    a, b = _exponential_histogram(rng, 1.0), _exponential_histogram(rng, 1.0)
+    chi2, dof = histogram_chi2(a, b)
+    assert dof == 40
+    assert 0.6 < chi2 / dof < 1.5  # chi2 with 40 dof: 1 +- 0.22
+    chi2, dof = histogram_chi2(a, _exponential_histogram(rng, 1.2))  # Gamma(1.2): a 10 % change of shape
+    assert chi2 / dof > 3.0
+    with pytest.raises(ValueError, match="bin edges"):
+        histogram_chi2(a, Histogram.empty(np.linspace(0.0, 5.0, 41)))
+
+
+def test_compare_runs_gives_z_scores_and_flags_identical_values():
+    import pandas as pd
+
+    from granstat.reproduction import compare_runs
+
+    a = pd.DataFrame({"key": ["x", "y", "q"], "quantity": ["x", "y", "q"], "reproduced": [1.0, 2.0, 4.0 / 3.0],
+                      "std_error": [0.1, 0.2, 0.001]})
+    b = pd.DataFrame({"key": ["y", "x", "q", "only_b"], "quantity": ["y", "x", "q", "o"],
+                      "reproduced": [2.0 + 0.2 * np.sqrt(8.0), 1.3, 4.0 / 3.0, 0.0], "std_error": [0.2, 0.0, 0.001, 1.0]})
+    df = compare_runs(a, b).set_index("key")
+    assert list(df.index) == ["x", "y", "q"]
+    assert df.loc["x", "z"] == pytest.approx(3.0)
+    assert df.loc["y", "z"] == pytest.approx(2.0)
+    assert df.loc["q", "identical"] and np.isnan(df.loc["q", "z"])

@@ -1,4 +1,4 @@
-"""Command line: ``granstat pack | inspect | qmodel | wall-forces``."""
+"""Command line: ``granstat pack | inspect | qmodel | wall-forces | compare-runs``."""
 
 from __future__ import annotations
 
@@ -111,6 +111,41 @@ def _cmd_wall_forces(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare_runs(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from .analysis import EnsembleMeasurement
+    from .reproduction import compare_measurements, compare_runs
+
+    a_dir, b_dir = Path(args.a), Path(args.b)
+    tables = []
+    for d in (a_dir, b_dir):
+        path = d / "tables" / "paper_comparison.csv"
+        if not path.is_file():
+            print(f"granstat compare-runs: {path} not found (run `snakemake comparison` there first)", file=sys.stderr)
+            return 2
+        tables.append(pd.read_csv(path))
+    df = compare_runs(*tables)
+    z = df["z"].dropna()
+    print(f"{len(df)} quantities: {int(df['identical'].sum())} identical (independent of the change), "
+          f"{len(z)} different with an error bar: {int((z.abs() <= 2).sum())} within 2 sigma, "
+          f"{int((z.abs() > 2).sum())} beyond (expect ~{0.05 * len(z):.1f} if only the noise differs), "
+          f"{int((z.abs() > 3).sum())} beyond 3 sigma")
+    for _, r in df.loc[df["z"].abs() > 2].iterrows():
+        print(f"  {r['key']}: {r['a']:.4g} +- {r['err_a']:.2g} -> {r['b']:.4g} +- {r['err_b']:.2g} (z = {r['z']:+.1f})")
+    for path in sorted((a_dir / "measure").glob("*.h5")):
+        other = b_dir / "measure" / path.name
+        if not other.is_file():
+            continue
+        rows = compare_measurements(EnsembleMeasurement.load(path), EnsembleMeasurement.load(other))
+        print(f"{path.stem}: " + "; ".join(f"{r.quantity} {r.statistic} = {r.value:.2f}"
+                                          + (f" ({r.dof} bins)" if r.statistic == "chi2/dof" else "")
+                                          for r in rows.itertuples()))
+    if args.output:
+        df.to_csv(args.output, index=False)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="granstat", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -150,6 +185,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--bin-width", type=float, default=0.05)
     p.add_argument("--tail-min", type=float, default=1.5)
     p.set_defaults(func=_cmd_wall_forces)
+
+    p = sub.add_parser("compare-runs", help="how much two workflow runs (results directories) differ, "
+                                            "in standard errors: every reproduced number and the main distributions")
+    p.add_argument("a", help="results directory of the reference run")
+    p.add_argument("b", help="results directory of the other run")
+    p.add_argument("-o", "--output", default=None, help="CSV of the per-quantity comparison")
+    p.set_defaults(func=_cmd_compare_runs)
     return ap
 
 

@@ -296,6 +296,44 @@ def comparison_table(paper_values: list[dict], reproduced: dict[str, tuple[float
     return pd.DataFrame(rows)
 
 
+
+def compare_runs(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
+    """Two comparison tables (``comparison_table`` of two runs, e.g. with another
+    preparation protocol or softness) side by side: per quantity both values, their
+    standard errors and ``z = (b - a) / sqrt(err_a^2 + err_b^2)``, the difference
+    in units of its statistical error (NaN where neither value has an error, e.g.
+    exact theory).  ``identical`` marks values equal to the last bit: results that do
+    not depend on what changed (the q-model, theory).  Quantities present in one
+    table only are dropped."""
+    cols = ["key", "quantity", "reproduced", "std_error"]
+    m = a[cols].merge(b[cols[0:1] + cols[2:]], on="key", suffixes=("_a", "_b"))
+    err = np.hypot(m["std_error_a"].fillna(0.0), m["std_error_b"].fillna(0.0))
+    diff = m["reproduced_b"] - m["reproduced_a"]
+    m["identical"] = diff == 0
+    m["z"] = np.where((err > 0) & ~m["identical"], diff / err.where(err > 0, 1.0), np.nan)
+    return m.rename(columns={"reproduced_a": "a", "reproduced_b": "b", "std_error_a": "err_a", "std_error_b": "err_b"})
+
+
+SENSITIVITY_HISTOGRAMS = {"f_bulk": 4.0, "fz_bulk": 4.0, "w_bulk": 4.0, "w_bottom": 4.0, "f_l2l": 4.0}
+"""Histograms compared bin by bin by :func:`compare_measurements`, with the upper end
+(in units of the mean) of the compared range: beyond it the bins hold a few counts."""
+
+
+def compare_measurements(a: EnsembleMeasurement, b: EnsembleMeasurement) -> pd.DataFrame:
+    """Chi-square per degree of freedom between the distributions of two ensembles
+    (:data:`SENSITIVITY_HISTOGRAMS`, :func:`granstat.stats.histogram_chi2`) and the
+    difference of the bulk coordination ``<n_c + n_b>`` in standard errors."""
+    from .stats import histogram_chi2
+
+    rows = []
+    for name, x_max in SENSITIVITY_HISTOGRAMS.items():
+        chi2, dof = histogram_chi2(a.data[name], b.data[name], x_max)
+        rows.append({"quantity": f"P({name})", "statistic": "chi2/dof", "value": chi2 / max(dof, 1), "dof": dof})
+    (ca, ea), (cb, eb) = a.data["coordination_bulk"].mean(), b.data["coordination_bulk"].mean()
+    rows.append({"quantity": "<n_c + n_b> bulk", "statistic": "z", "value": float((cb[0] - ca[0]) / np.hypot(ea[0], eb[0])),
+                 "dof": 1})
+    return pd.DataFrame(rows)
+
 def to_markdown(df: pd.DataFrame) -> str:
     """A plain Markdown rendering (no optional dependencies)."""
     cols = ["quantity", "where", "paper", "± stated", "reproduced", "std_error", "deviation", "agrees"]

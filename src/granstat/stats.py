@@ -127,6 +127,24 @@ class Histogram:
                    np.asarray(d["outside"]), int(d["realizations"]), np.asarray(d["total_sq"]))
 
 
+
+def histogram_chi2(a: Histogram, b: Histogram, x_max: float | None = None) -> tuple[float, int]:
+    """Chi-square of the difference of two independent estimates of the same
+    density: ``sum (P_a - P_b)^2 / (err_a^2 + err_b^2)`` over the bins where
+    both are non-empty (and whose centre is below ``x_max``), and that number
+    of bins.  Sub-populations of grouped histograms are summed first.  Under
+    the hypothesis that both samples come from one distribution, chi2 ~ dof
+    (bins are treated as independent: the normalisation constraint is ignored)."""
+    a = a if a.counts.ndim == 1 else a.summed()
+    b = b if b.counts.ndim == 1 else b.summed()
+    if not np.array_equal(a.edges, b.edges):
+        raise ValueError("histogram_chi2: the histograms have different bin edges")
+    (pa, ea), (pb, eb) = a.density(), b.density()
+    sel = (a.counts > 0) & (b.counts > 0) & (ea**2 + eb**2 > 0)
+    if x_max is not None:
+        sel &= a.centers < x_max
+    return float(np.sum((pa[sel] - pb[sel]) ** 2 / (ea[sel] ** 2 + eb[sel] ** 2))), int(sel.sum())
+
 @dataclass
 class Means:
     """Per-realization values of one or more quantities.
