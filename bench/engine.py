@@ -48,13 +48,8 @@ def md_throughput(steps: int = 20000) -> float:
     return PAPER.n * steps / (time.perf_counter() - t0)
 
 
-# the defaults before the deposition was shortened (denser gas, earlier FIRE hand-over): the
-# in-process baseline of the fire timing
-PREVIOUS_FIRE = {"gas_spacing": 1.25, "settle_ke": 1e-2}
-
-
-def packings(protocol: str, seeds: int, **overrides) -> tuple[float, float, int]:
-    params = PackingParams(**{**PAPER.to_dict(), "protocol": protocol, **overrides})
+def packings(protocol: str, seeds: int) -> tuple[float, float, int]:
+    params = PackingParams(**{**PAPER.to_dict(), "protocol": protocol})
     steps, times, failed = [], [], 0
     for s in range(seeds):
         t0 = time.perf_counter()
@@ -133,15 +128,10 @@ def main() -> None:
               f"granstat / LAMMPS = {ours / theirs:.2f}")
     else:
         print("LAMMPS not installed (apt-get install lammps): no cross-check")
-    base_steps, base_wall, _ = packings("fire", seeds, **PREVIOUS_FIRE)
-    print(f"protocol fire with the previous defaults {PREVIOUS_FIRE} (baseline, same run): "
-          f"median {base_steps:.0f} steps, {base_wall:.2f} s per static packing", flush=True)
     for protocol, n in (("fire", seeds), ("md", md_seeds)):
         steps, wall, failed = packings(protocol, n)
         print(f"protocol {protocol:>4}: median {steps:.0f} steps, {wall:.2f} s per static packing "
               f"({n - failed}/{n} static)", flush=True)
-        if protocol == "fire":
-            print(f"  fire / baseline: steps x{steps / base_steps:.2f}, wall time x{wall / base_wall:.2f}")
 
 
 if __name__ == "__main__":

@@ -107,11 +107,8 @@ class PackingParams:
     """Time steps per Hertz collision time of the stiffest impact."""
     skin: float = 0.3
     """Verlet-list skin."""
-    gas_spacing: float = 1.05
-    """Lattice spacing of the initial gas, in units of ``2 r_max`` (area fraction
-    ~0.49 for the paper's system, a dense fluid; the grains land on the pile from
-    ~35 d instead of ~65 d with 1.25, which shortens the deposition by ~15 %
-    without changing the contact statistics, see the README)."""
+    gas_spacing: float = 1.25
+    """Lattice spacing of the initial gas, in units of ``2 r_max``."""
     gas_speed: float = 0.5
     """Standard deviation of each initial velocity component."""
     ke_tol: float = 1e-12
@@ -122,12 +119,10 @@ class PackingParams:
     """Consecutive checks at which the static criterion must hold."""
     check_every: int = 200
     """Steps between static checks."""
-    settle_ke: float = 3e-2
+    settle_ke: float = 1e-2
     """``fire`` protocol: KE per particle below which the deposit counts as settled and
-    FIRE takes over (rms speed ~0.25 sqrt(g d): the pile is at rest up to small
-    vibrations and the odd grain still bouncing, which FIRE then stops).  Gives
-    contact statistics indistinguishable from ``md`` (bench/compare_protocols.py)
-    at ~1/25 of the steps."""
+    FIRE takes over.  1e-2 gives contact statistics indistinguishable from ``md``
+    (bench/compare_protocols.py) at ~1/20 of the steps."""
     max_steps: int = 10_000_000
     """Step cap; a run that is not static by then raises :class:`PackingError`."""
     fire_alpha0: float = 0.1
