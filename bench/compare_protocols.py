@@ -1,25 +1,51 @@
-"""Do the `md` and `fire` protocols give the same packings statistically?
+"""Do two preparation protocols give the same packings statistically?
 
-Generates N packings of the paper system (1180 particles, radii 0.4-0.6) with
-each protocol (and FIRE with several hand-over thresholds `settle_ke`) and
-prints, per protocol, the contact statistics with their standard errors:
-coordination <n_c + n_b> (bulk), fractions rho_{n_c} (bulk, 0..4 contacts from
-above), bottom rho_{n_c}, bulk <f^2>, and a chi-square comparison of bulk P(f)
-against the md histogram.  Usage: python bench/compare_protocols.py [N] [settle_ke ...]
+Generates N packings of the paper system with each protocol variant and prints
+the contact statistics with their standard errors: the bulk coordination
+<n_c + n_b>, the fractions rho_{n_c} in the bulk and in the bottom layer (with
+the workflow's n_c rules for that ensemble), bulk <f^2>, and a chi-square of
+bulk P(f) and P(w) against the first variant (the reference).
+
+A variant is ``protocol[:key=value,key=value]`` with ``granstat.engine.PackingParams``
+keys, e.g. ``md``, ``fire``, ``fire:settle_ke=1e-2,gas_spacing=1.25``.
+
+Usage: python bench/compare_protocols.py [--ensemble amorphous|crystalline] [--n N] VARIANT...
+(default: the amorphous ensemble, 24 packings, ``md fire``).
 """
 
-import sys
+from __future__ import annotations
+
+import argparse
 import time
 
 import numpy as np
 
-from granstat.analysis import EnsembleMeasurement
+from granstat import summary
+from granstat.analysis import AnalysisConfig, EnsembleMeasurement
 from granstat.engine import PackingError, PackingParams
 from granstat.ensemble import pack_realizations
+from granstat.stats import histogram_chi2
+
+ENSEMBLES = {  # as in config/config.yaml
+    "amorphous": (dict(r_min=0.4, r_max=0.6), AnalysisConfig(nc_rule_bulk="none", nc_rule_bottom="angle")),
+    "crystalline": (dict(r_min=0.49, r_max=0.51), AnalysisConfig(nc_rule_bulk="angle", nc_rule_bottom="angle")),
+}
 
 
-def measure(params: PackingParams, n: int) -> tuple[EnsembleMeasurement, list]:
-    m = EnsembleMeasurement()
+def parse_variant(text: str) -> tuple[str, dict]:
+    protocol, _, rest = text.partition(":")
+    overrides = {}
+    for item in filter(None, rest.split(",")):
+        key, _, value = item.partition("=")
+        field = PackingParams.__dataclass_fields__.get(key)
+        if field is None:
+            raise SystemExit(f"compare_protocols: unknown PackingParams key {key!r} in {text!r}")
+        overrides[key] = type(getattr(PackingParams(), key))(float(value) if "." in value or "e" in value else int(value))
+    return text, {"protocol": protocol, **overrides}
+
+
+def measure(params: PackingParams, config: AnalysisConfig, n: int) -> tuple[EnsembleMeasurement, list]:
+    m = EnsembleMeasurement(config)
     info = []
     for index in range(n):
         t0 = time.perf_counter()
@@ -33,42 +59,41 @@ def measure(params: PackingParams, n: int) -> tuple[EnsembleMeasurement, list]:
     return m, info
 
 
-def summary(name: str, m: EnsembleMeasurement, info: list, ref=None) -> None:
-    d = m.data
-    coord, coord_e = d["coordination_bulk"].mean()
-    wb = d["w_bulk"]
-    frac = wb.total() / wb.total().sum()
-    bt = d["w_bottom"]
-    fb = bt.total() / bt.total().sum()
-    # realization scatter of rho: the rule-variant histogram, variant 'none' (index 0), bulk
-    _, err = d["rho_bulk_rules"].density()
-    f_dens, f_err = d["f_bulk"].density()
-    c = d["f_bulk"].centers
-    f2 = np.sum(f_dens * c**2 * d["f_bulk"].widths)
-    steps = np.median([s for s, _ in info])
-    wall = np.median([t for _, t in info])
-    print(f"{name:>18} ({len(info)} packings): median {steps:8.0f} steps {wall:6.2f} s | <nc+nb> {coord[0]:.3f}+-{coord_e[0]:.3f} | "
-          f"bulk rho0..4 {np.round(frac[:5], 3)} +-{np.round(err[0][:5], 3)} | bottom rho0..3 {np.round(fb[:4], 3)} | "
-          f"<f^2> {f2:.3f}", end="")
+def report(name: str, m: EnsembleMeasurement, info: list, ref: EnsembleMeasurement | None) -> None:
+    coord, coord_e = m.data["coordination_bulk"].mean()
+    bulk, bulk_e = summary.rho_nc(m, "bulk")
+    bottom, bottom_e = summary.rho_nc(m, "bottom")
+    c, f_dens, _ = summary.pdf(m, "f_bulk")
+    f2 = np.sum(f_dens * c**2 * m.data["f_bulk"].widths)
+    fmt = lambda v, e, k: " ".join(f"{a:.3f}({1000 * b:.0f})" for a, b in zip(v[:k], e[:k]))  # noqa: E731
+    print(f"{name} ({len(info)} packings): median {np.median([s for s, _ in info]):.0f} steps, "
+          f"{np.median([t for _, t in info]):.2f} s")
+    print(f"    <nc+nb> {coord[0]:.4f} +- {coord_e[0]:.4f} | bulk rho0..4 {fmt(bulk, bulk_e, 5)} | "
+          f"bottom rho0..3 {fmt(bottom, bottom_e, 4)} | bulk <f^2> {f2:.3f}   [errors in units of 1e-3]")
     if ref is not None:
-        rd, re = ref
-        sel = (rd > 0) & (c < 4)
-        chi2 = np.sum((f_dens[sel] - rd[sel]) ** 2 / (f_err[sel] ** 2 + re[sel] ** 2))
-        print(f" | P(f) vs md: chi2/dof = {chi2:.1f}/{sel.sum()}", end="")
-    print(flush=True)
+        out = []
+        for key in ("f_bulk", "w_bulk"):
+            chi2, dof = histogram_chi2(m.data[key], ref.data[key], 4.0)
+            out.append(f"P({key}) chi2/dof = {chi2:.1f}/{dof}")
+        (rc, re) = ref.data["coordination_bulk"].mean()
+        out.append(f"<nc+nb> z = {(coord[0] - rc[0]) / np.hypot(coord_e[0], re[0]):+.1f}")
+        print("    vs reference: " + "; ".join(out), flush=True)
 
 
 def main() -> None:
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 24
-    settles = [float(x) for x in sys.argv[2:]] or [1e-2, 1e-4]
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ensemble", choices=sorted(ENSEMBLES), default="amorphous")
+    ap.add_argument("--n", type=int, default=24)
+    ap.add_argument("variants", nargs="*", default=["md", "fire"])
+    args = ap.parse_args()
+    geometry, config = ENSEMBLES[args.ensemble]
     t0 = time.perf_counter()
-    m_md, info = measure(PackingParams(protocol="md"), n)
-    summary("md", m_md, info)
-    ref = m_md.data["f_bulk"].density()
-    for s in settles:
-        m, info = measure(PackingParams(protocol="fire", settle_ke=s), n)
-        summary(f"fire settle={s:g}", m, info, ref)
-    print(f"total {time.perf_counter() - t0:.0f} s for {n} packings per protocol")
+    ref = None
+    for name, kw in map(parse_variant, args.variants):
+        m, info = measure(PackingParams(**geometry, **kw), config, args.n)
+        report(f"{args.ensemble} {name}", m, info, ref)
+        ref = ref or m
+    print(f"total {time.perf_counter() - t0:.0f} s for {args.n} packings per variant")
 
 
 if __name__ == "__main__":
