@@ -6,7 +6,8 @@ Prints, on one thread:
   * steps and wall time per static packing, median over SEEDS seeds, for `fire` and `md`;
   * where LAMMPS (`lmp`, Debian package `lammps`) is installed: the same system in LAMMPS
     (pair_style granular hertz + viscoelastic damping, fix wall/gran, fix enforce2d), its
-    throughput and the ratio to granstat, measured in the same run.
+    throughput and the ratio to granstat, measured in the same run, and the per-packing wall
+    times scaled to the machine the targets were set on (LAMMPS as the yardstick).
 
 Usage: python bench/engine.py [SEEDS] [MD_SEEDS]
 """
@@ -27,6 +28,12 @@ from granstat import units
 from granstat.engine import PackingError, PackingParams, initial_gas, make_packing, simulate
 
 PAPER = PackingParams(n=1180, r_min=0.4, r_max=0.6, width=24.0, deformation=1e-3)
+
+LAMMPS_REFERENCE = 1.1e7
+"""LAMMPS particle-steps/s on this system on one core of the machine the targets were set on
+(issue 2).  Wall times are also printed scaled to that speed, with LAMMPS, measured in the
+same run, as the yardstick: the speed of a shared virtual machine drifts by 30-40 % from day
+to day (LAMMPS itself measured 8.3e6 and 1.14e7 here on two days)."""
 
 
 def compile_time() -> float:
@@ -122,6 +129,7 @@ def main() -> None:
     ours = md_throughput()
     print(f"granstat MD throughput, 1 thread: {ours:.3g} particle-steps/s")
     lmp = shutil.which("lmp") or shutil.which("lmp_serial")
+    theirs = None
     if lmp:
         theirs = lammps_throughput(lmp)
         print(f"LAMMPS ({lmp}) same system, 1 process: {theirs:.3g} particle-steps/s; "
@@ -129,9 +137,14 @@ def main() -> None:
     else:
         print("LAMMPS not installed (apt-get install lammps): no cross-check")
     for protocol, n in (("fire", seeds), ("md", md_seeds)):
+        if n == 0:
+            continue
         steps, wall, failed = packings(protocol, n)
         print(f"protocol {protocol:>4}: median {steps:.0f} steps, {wall:.2f} s per static packing "
               f"({n - failed}/{n} static)", flush=True)
+        if theirs:
+            print(f"    scaled to the reference machine (LAMMPS {LAMMPS_REFERENCE:.2g} particle-steps/s): "
+                  f"{wall * theirs / LAMMPS_REFERENCE:.2f} s", flush=True)
 
 
 if __name__ == "__main__":
