@@ -84,3 +84,16 @@ def test_bad_config_names_the_key_and_creates_nothing(tmp_path, edit, key):
     assert res.returncode != 0
     assert key in res.stdout + res.stderr
     assert not (wd / "results").exists()
+
+
+def test_compare_runs_of_a_run_with_itself(ci_run, tmp_path, capsys):
+    from granstat.cli import main
+
+    assert main(["compare-runs", str(ci_run / "results"), str(ci_run / "results"), "-o", str(tmp_path / "z.csv")]) == 0
+    out = capsys.readouterr().out
+    n = len(pd.read_csv(ci_run / "results/tables/paper_comparison.csv"))
+    assert f"{n} quantities: {n} identical" in out
+    assert "amorphous: P(f_bulk) chi2/dof = 0.00" in out and "crystalline:" in out
+    assert pd.read_csv(tmp_path / "z.csv")["identical"].all()
+    assert main(["compare-runs", str(ci_run / "results"), str(tmp_path / "nowhere")]) == 2
+    assert "nowhere/tables/paper_comparison.csv not found" in capsys.readouterr().err
