@@ -73,8 +73,8 @@ def _draw_q(nb, key, s, p):
     ``(u, 1 - u)`` (Sec. VI-B).
 
     Branch-free (``_blend``): the cut decision is random, so as a branch it
-    is mispredicted about 2p(1 - p) of the time, which cost a third of the
-    throughput at p = 0.3."""
+    is mispredicted about 2p(1 - p) of the time; as branches it ran ~15 %
+    slower at p = 0.3 (bench/qmodel_throughput.py)."""
     if nb == 2:
         u = _uniform(key, s, 0)
         return u, 1.0 - u, -1.0, 2
