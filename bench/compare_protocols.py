@@ -3,8 +3,9 @@
 Generates N packings of the paper system with each protocol variant and prints
 the contact statistics with their standard errors: the bulk coordination
 <n_c + n_b>, the fractions rho_{n_c} in the bulk and in the bottom layer (with
-the workflow's n_c rules for that ensemble), bulk <f^2>, and a chi-square of
-bulk P(f) and P(w) against the first variant (the reference).
+the workflow's n_c rules for that ensemble), bulk <f^2>, and against the first
+variant (the reference) the chi-square of the main distributions and the z of
+<n_c + n_b> (granstat.reproduction.compare_measurements).
 
 A variant is ``protocol[:key=value,key=value]`` with ``granstat.engine.PackingParams``
 keys, e.g. ``md``, ``fire``, ``fire:settle_ke=1e-2,gas_spacing=1.25``.
@@ -24,7 +25,7 @@ from granstat import summary
 from granstat.analysis import AnalysisConfig, EnsembleMeasurement
 from granstat.engine import PackingError, PackingParams
 from granstat.ensemble import pack_realizations
-from granstat.stats import histogram_chi2
+from granstat.reproduction import compare_measurements
 
 ENSEMBLES = {  # as in config/config.yaml
     "amorphous": (dict(r_min=0.4, r_max=0.6), AnalysisConfig(nc_rule_bulk="none", nc_rule_bottom="angle")),
@@ -71,13 +72,10 @@ def report(name: str, m: EnsembleMeasurement, info: list, ref: EnsembleMeasureme
     print(f"    <nc+nb> {coord[0]:.4f} +- {coord_e[0]:.4f} | bulk rho0..4 {fmt(bulk, bulk_e, 5)} | "
           f"bottom rho0..3 {fmt(bottom, bottom_e, 4)} | bulk <f^2> {f2:.3f}   [errors in units of 1e-3]")
     if ref is not None:
-        out = []
-        for key in ("f_bulk", "w_bulk"):
-            chi2, dof = histogram_chi2(m.data[key], ref.data[key], 4.0)
-            out.append(f"P({key}) chi2/dof = {chi2:.1f}/{dof}")
-        (rc, re) = ref.data["coordination_bulk"].mean()
-        out.append(f"<nc+nb> z = {(coord[0] - rc[0]) / np.hypot(coord_e[0], re[0]):+.1f}")
-        print("    vs reference: " + "; ".join(out), flush=True)
+        rows = compare_measurements(ref, m).itertuples()
+        print("    vs reference: " + "; ".join(
+            f"{r.quantity} chi2/dof = {r.value * r.dof:.1f}/{r.dof}" if r.statistic == "chi2/dof"
+            else f"{r.quantity} z = {r.value:+.1f}" for r in rows), flush=True)
 
 
 def main() -> None:

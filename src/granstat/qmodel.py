@@ -92,7 +92,7 @@ def _draw_q(nb, key, s, p):
     q0 = _blend(lo, _blend(u1, -1.0, c0), cut)
     q1 = _blend(hi - lo, _blend(_blend(1.0 - u1, u1, c0), -1.0, c1), cut)
     q2 = _blend(1.0 - hi, _blend(1.0 - u1, -1.0, c2), cut)
-    return q0, q1, q2, 3 - int(u3 < p)
+    return q0, q1, q2, 3 - int(cut)
 
 
 @numba.njit(inline="always")

@@ -296,7 +296,6 @@ def comparison_table(paper_values: list[dict], reproduced: dict[str, tuple[float
     return pd.DataFrame(rows)
 
 
-
 def compare_runs(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
     """Two comparison tables (``comparison_table`` of two runs, e.g. with another
     preparation protocol or softness) side by side: per quantity both values, their
@@ -305,8 +304,8 @@ def compare_runs(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
     exact theory).  ``identical`` marks values equal to the last bit: results that do
     not depend on what changed (the q-model, theory).  Quantities present in one
     table only are dropped."""
-    cols = ["key", "quantity", "reproduced", "std_error"]
-    m = a[cols].merge(b[cols[0:1] + cols[2:]], on="key", suffixes=("_a", "_b"))
+    m = a[["key", "quantity", "reproduced", "std_error"]].merge(b[["key", "reproduced", "std_error"]], on="key",
+                                                               suffixes=("_a", "_b"))
     err = np.hypot(m["std_error_a"].fillna(0.0), m["std_error_b"].fillna(0.0))
     diff = m["reproduced_b"] - m["reproduced_a"]
     m["identical"] = diff == 0
@@ -333,6 +332,7 @@ def compare_measurements(a: EnsembleMeasurement, b: EnsembleMeasurement) -> pd.D
     rows.append({"quantity": "<n_c + n_b> bulk", "statistic": "z", "value": float((cb[0] - ca[0]) / np.hypot(ea[0], eb[0])),
                  "dof": 1})
     return pd.DataFrame(rows)
+
 
 def to_markdown(df: pd.DataFrame) -> str:
     """A plain Markdown rendering (no optional dependencies)."""

@@ -87,7 +87,10 @@ class Histogram:
                          self.total_sq + other.total_sq)
 
     def summed(self) -> Histogram:
-        """The histogram of all sub-populations together (with correct errors)."""
+        """The histogram of all sub-populations together (with correct errors);
+        an ungrouped histogram is its own sum."""
+        if self.counts.ndim == 1:
+            return self
         nb = self.edges.size - 1
         return Histogram(self.edges, self.counts.reshape(-1, nb).sum(axis=0), self.total_sq.copy(),
                          np.int64(self.outside.sum()), self.realizations, self.total_sq.copy())
@@ -127,7 +130,6 @@ class Histogram:
                    np.asarray(d["outside"]), int(d["realizations"]), np.asarray(d["total_sq"]))
 
 
-
 def histogram_chi2(a: Histogram, b: Histogram, x_max: float | None = None) -> tuple[float, int]:
     """Chi-square of the difference of two independent estimates of the same
     density: ``sum (P_a - P_b)^2 / (err_a^2 + err_b^2)`` over the bins where
@@ -135,8 +137,7 @@ def histogram_chi2(a: Histogram, b: Histogram, x_max: float | None = None) -> tu
     of bins.  Sub-populations of grouped histograms are summed first.  Under
     the hypothesis that both samples come from one distribution, chi2 ~ dof
     (bins are treated as independent: the normalisation constraint is ignored)."""
-    a = a if a.counts.ndim == 1 else a.summed()
-    b = b if b.counts.ndim == 1 else b.summed()
+    a, b = a.summed(), b.summed()
     if not np.array_equal(a.edges, b.edges):
         raise ValueError("histogram_chi2: the histograms have different bin edges")
     (pa, ea), (pb, eb) = a.density(), b.density()
@@ -144,6 +145,7 @@ def histogram_chi2(a: Histogram, b: Histogram, x_max: float | None = None) -> tu
     if x_max is not None:
         sel &= a.centers < x_max
     return float(np.sum((pa[sel] - pb[sel]) ** 2 / (ea[sel] ** 2 + eb[sel] ** 2))), int(sel.sum())
+
 
 @dataclass
 class Means:

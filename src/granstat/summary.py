@@ -44,7 +44,7 @@ def pdf(m: EnsembleMeasurement, name: str) -> tuple[np.ndarray, np.ndarray, np.n
     """(bin centres, density, error) of a 1-D histogram, or of the total of a
     grouped one (e.g. P(w) summed over n_c)."""
     h: Histogram = m.data[name]
-    dens, err = (h if h.counts.ndim == 1 else h.summed()).density()
+    dens, err = h.summed().density()
     return h.centers, dens, err
 
 
