@@ -18,7 +18,7 @@ def _packing(position, radius, pairs, forces, wall, wall_force, width):
                    contact_pairs=np.asarray(pairs, np.int32).reshape(-1, 2),
                    contact_force=np.asarray(forces, float).reshape(-1, 2),
                    wall_particles=np.asarray(wall, np.int32), wall_force=np.asarray(wall_force, float),
-                   attrs={"width": width, "seed": 0})
+                   width=float(width), attrs={"seed": 0})
 
 
 def _hertz_contacts(position, radius, width):
@@ -194,24 +194,43 @@ def test_top_surface_of_a_flat_layer():
 
 
 def test_wall_force_estimator_recovers_a_known_mixture():
-    """rho_0 delta(w) + rho_1 Exp(1) + rho_2 Gamma(2, 1/2) + rho_3 Gamma(3, 1/2): mean 1,
-    P_1(0) = 1, and P_{n_c}(w) ~ w^{n_c - 1} at small w as in Eq. (pncscaling)."""
-    rng = np.random.default_rng(42)
-    n = 400_000
-    rho = np.array([0.1, 0.4, 0.3, 0.2])
-    kind = rng.choice(4, size=n, p=rho)
-    w = np.zeros(n)
-    w[kind == 1] = rng.exponential(1.0, (kind == 1).sum())
-    w[kind == 2] = rng.gamma(2.0, 0.5, (kind == 2).sum())
-    w[kind == 3] = rng.gamma(3.0, 0.5, (kind == 3).sum())
-    est = estimate_from_wall_forces(w * 7.3, p1_zero=1.0)  # units do not matter
-    assert est.rho0 == pytest.approx(0.1, abs=0.01)
-    assert est.rho1 == pytest.approx(0.4, abs=0.02)
-    # the tail rate: a pure exponential sample (rate 1 in units of its mean)
-    pure = estimate_from_wall_forces(rng.exponential(3.0, n))
-    assert pure.gamma == pytest.approx(1.0, abs=max(3 * pure.gamma_err, 0.03))
-    with pytest.raises(ValueError, match="at least 10"):
-        estimate_from_wall_forces(np.ones(3))
+    """Eq. (pwdecomp) with known parts (own weight 0.02 <F_c>, P_{n_c} = Gamma(n_c)):
+    rho_0 and P(0+) = rho_1 P_1(0) are recovered within 3 errors in any unit of
+    force; rho_1 needs the true P_1(0)."""
+    from granstat.wallforces import synthetic_mixture
+
+    smp = synthetic_mixture([0.1, 0.4, 0.3, 0.2], 20000, np.random.default_rng(42))
+    est = estimate_from_wall_forces(smp.forces * 7.3, p1_zero=smp.p1_zero)  # units do not matter
+    assert est.rho0.determined and abs(est.rho0.value - 0.1) < 3 * est.rho0.error
+    assert abs(est.p_zero.value - 0.4 * smp.p1_zero) < 3 * est.p_zero.error
+    assert abs(est.rho1.value - 0.4) < 3 * est.rho1.error
+    assert est.table_row and not est.unphysical
+
+
+def test_wall_force_estimator_flags_what_it_cannot_know():
+    """A pure exponential sample (no own weight): no delta peak (rho_0 consistent
+    with 0), and P(0+) = 1, which the paper's P_1(0) = 0.5 would turn into
+    rho_1 = 2: rho_1 is flagged (unphysical or not determined), no Table I row,
+    and the report prints no number for it."""
+    rng = np.random.default_rng(3)
+    est = estimate_from_wall_forces(rng.exponential(3.0, 20000))
+    assert est.rho0.value < 3 * est.rho0.error
+    assert (est.unphysical or not est.rho1.determined) and not est.table_row
+    assert any(f.startswith(("unphysical: rho_1", "rho_1 not determined")) for f in est.flags)
+    assert "rho_1              not determined" in est.report() or est.unphysical
+    assert est.gamma.value == pytest.approx(1.0, abs=3 * est.gamma.error)
+    with pytest.raises(ValueError, match="at least 200"):
+        estimate_from_wall_forces(np.ones(30))
+
+
+def test_wall_force_estimator_finds_the_delta_peak_of_a_qmodel_bottom():
+    """3D q-model, p_bottom = 0.9: rho_0 = (0.3)^3 exactly (Fig. 10 caption)."""
+    from granstat.wallforces import qmodel_bottom_sample
+
+    smp = qmodel_bottom_sample(0.3, 0.9, 40, 48, 2, seed=5)
+    est = estimate_from_wall_forces(smp.forces)
+    assert smp.rho[0] == pytest.approx(0.027)
+    assert abs(est.rho0.value - 0.027) < 3 * est.rho0.error + 0.002
 
 
 def _exponential_histogram(rng, scale: float, realizations: int = 200, samples: int = 400) -> Histogram:
@@ -249,3 +268,32 @@ def test_compare_runs_gives_z_scores_and_flags_identical_values():
     assert df.loc["x", "z"] == pytest.approx(3.0)
     assert df.loc["y", "z"] == pytest.approx(2.0)
     assert df.loc["q", "identical"] and np.isnan(df.loc["q", "z"])
+
+
+def test_one_network_computed_on_two_packings_gives_each_its_own_weights(small_packings):
+    from granstat.analysis import ContactNetwork
+
+    a, b = small_packings[0], small_packings[1]
+    fresh_a = ContactNetwork().compute(a).weights.copy()
+    fresh_b = ContactNetwork().compute(b).weights.copy()
+    net = ContactNetwork()
+    assert "not computed" in repr(net)
+    net.compute(a)
+    np.testing.assert_array_equal(net.weights, fresh_a)
+    net.compute(b)
+    np.testing.assert_array_equal(net.weights, fresh_b)
+    np.testing.assert_array_equal(net.weights_from_below, ContactNetwork().compute(b).weights_from_below)
+    assert net.top_surface == ContactNetwork().compute(b).top_surface
+    assert f"particles={b.n}" in repr(net)
+
+
+def test_wall_forces_are_the_weights_minus_the_intralayer_push_from_below(small_packings):
+    """N_j = W_j - F_z from contacts below j, for every bottom particle (static balance)."""
+    from granstat.analysis import ContactNetwork
+
+    for pk in small_packings:
+        net = ContactNetwork().compute(pk)
+        from_below = np.bincount(net.upper, weights=net.force_z, minlength=pk.n)
+        bottom = net.is_bottom
+        np.testing.assert_allclose(net.wall_forces[bottom], (net.weights - from_below)[bottom], atol=1e-3)
+        assert np.all(net.wall_forces[~bottom] == 0)

@@ -18,8 +18,11 @@ Definitions (written down once; units of :mod:`granstat.units`)
   ``intralayer_angle`` degrees of horizontal (default 20; real intralayer
   contacts at the bottom lie within ~12 deg, layer-to-layer ones near 60 deg);
   rule ``"topological"`` -- between two bottom particles; rule ``"none"``.
-  The weight always includes every contact from above (it is the measured
-  wall force); the rule only decides which contacts count in ``n_c``.
+  The weight always includes every contact from above; the rule only
+  decides which contacts count in ``n_c``.  For a bottom particle the weight
+  is *not* the wall force an experiment measures: the wall force is
+  ``N_j = W_j - (F_z from intralayer neighbours below j)``
+  (:meth:`ContactNetwork.wall_forces`).
   **Layer-to-layer** forces join a bottom particle to a partner above it
   that is not intralayer.
 * **Slices**: one diameter thick, ``k <= h < k+1``, by particle centre for
@@ -37,12 +40,12 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from functools import cached_property
 from pathlib import Path
 
 import h5py
 import numpy as np
 
+from . import units
 from .engine import Packing
 from .io import atomic_output, open_checked
 from .stats import Histogram, Means
@@ -67,13 +70,12 @@ class ContactNetwork:
     def compute(self, packing: Packing) -> ContactNetwork:
         self._p = packing
         p = packing
-        width = float(p.attrs.get("width", 0.0))
+        width = p.width
         a = p.contact_pairs[:, 0].astype(np.int64)
         b = p.contact_pairs[:, 1].astype(np.int64)
         pos = p.position
         dx = pos[b, 0] - pos[a, 0]
-        if width > 0:
-            dx -= width * np.round(dx / width)
+        dx -= width * np.round(dx / width)
         dz = pos[b, 1] - pos[a, 1]
         b_higher = dz >= 0
         self._lower = np.where(b_higher, a, b)
@@ -95,7 +97,20 @@ class ContactNetwork:
         theta = np.deg2rad(self.intralayer_angle)
         self._angle_intralayer = (self._phi < theta) | (self._phi > np.pi - theta)
         self._topo_intralayer = self._is_bottom[a] & self._is_bottom[b]
+        # per-particle results are computed here, not cached lazily: a second
+        # compute() on another packing must never return the first one's
+        self._weights = p.mass * units.GRAVITY + np.bincount(self._lower, weights=self._force_z, minlength=n)
+        wb = np.bincount(self._upper, weights=self._force_z, minlength=n)
+        wb[p.wall_particles] += p.wall_force
+        self._weights_from_below = wb
+        self._top_surface = _top_surface(p)
         return self
+
+    def __repr__(self) -> str:
+        if self._p is None:
+            return f"ContactNetwork(intralayer_angle={self.intralayer_angle:g}, not computed)"
+        return (f"ContactNetwork(intralayer_angle={self.intralayer_angle:g}, particles={self._p.n}, "
+                f"contacts={self._force.size}, bottom={int(self._is_bottom.sum())})")
 
     def _need(self) -> Packing:
         if self._p is None:
@@ -174,20 +189,29 @@ class ContactNetwork:
         self._need()
         return self._is_bottom
 
-    @cached_property
+    @property
     def weights(self) -> np.ndarray:
         """W_j = m_j g + sum of F_z from contacts above, Eq. (defweight)."""
-        p = self._need()
-        return p.mass + np.bincount(self._lower, weights=self._force_z, minlength=p.n)
+        self._need()
+        return self._weights
 
-    @cached_property
+    @property
     def weights_from_below(self) -> np.ndarray:
         """Upward vertical force from below (contacts and wall); equals
         :attr:`weights` in a static packing."""
+        self._need()
+        return self._weights_from_below
+
+    @property
+    def wall_forces(self) -> np.ndarray:
+        """N_j: the upward force of the wall on each particle (zero off the wall),
+        what a carbon-paper experiment measures.  In a static packing
+        ``N_j = W_j - F_z`` of the contacts from below ``j`` (for a bottom
+        particle: its lower intralayer neighbours), so ``N_j <= W_j``."""
         p = self._need()
-        wb = np.bincount(self._upper, weights=self._force_z, minlength=p.n)
-        wb[p.wall_particles] += p.wall_force
-        return wb
+        out = np.zeros(p.n)
+        out[p.wall_particles] = p.wall_force
+        return out
 
     def n_above(self, rule: str = "none") -> np.ndarray:
         """n_c: contacts from above, intralayer contacts under ``rule`` excluded."""
@@ -204,16 +228,20 @@ class ContactNetwork:
         nb[p.wall_particles] += 1
         return nb
 
-    @cached_property
+    @property
     def top_surface(self) -> float:
         """Mean over 1-d-wide columns of the highest particle centre."""
-        p = self._need()
-        width = float(p.attrs.get("width", np.ptp(p.position[:, 0]) + 1.0))
-        ncol = max(1, int(round(width)))
-        col = np.minimum((p.position[:, 0] / width * ncol).astype(np.int64), ncol - 1)
-        top = np.full(ncol, -np.inf)
-        np.maximum.at(top, col, p.position[:, 1])
-        return float(np.mean(top[np.isfinite(top)]))
+        self._need()
+        return self._top_surface
+
+
+def _top_surface(p: Packing) -> float:
+    """Mean over 1-d-wide columns of the highest particle centre."""
+    ncol = max(1, int(round(p.width)))
+    col = np.minimum((p.position[:, 0] / p.width * ncol).astype(np.int64), ncol - 1)
+    top = np.full(ncol, -np.inf)
+    np.maximum.at(top, col, p.position[:, 1])
+    return float(np.mean(top[np.isfinite(top)]))
 
 
 def _slice_rescale(values: np.ndarray, heights: np.ndarray, nslices: int) -> tuple[np.ndarray, np.ndarray]:
@@ -341,6 +369,7 @@ class EnsembleMeasurement:
             "max_overlap": Means.empty((1,)), "max_wall_overlap": Means.empty((1,)),
             "scatter_bulk": np.zeros((0, 2)), "scatter_l2l": np.zeros((0, 2)),
             "bottom_weights": np.zeros((0, 2)),  # (w, n_c) of every bottom particle
+            "bottom_wall_forces": np.zeros((0, 3)),  # (N_j, n_c, m_j g) of every bottom particle
         }
         for lo, hi in c.extra_weight_slices:
             d["w_" + c.slice_name(lo, hi)] = Histogram.empty(w_edges, (k,))
@@ -394,6 +423,9 @@ class EnsembleMeasurement:
         d["w_bottom"].add_realization(wb / wb.mean() if wb.size else wb, nc_bottom[bottom])
         if wb.size:
             d["bottom_weights"] = np.vstack([d["bottom_weights"], np.column_stack([wb / wb.mean(), nc_bottom[bottom]])])
+            d["bottom_wall_forces"] = np.vstack([d["bottom_wall_forces"],
+                                                 np.column_stack([net.wall_forces[bottom], nc_bottom[bottom],
+                                                                  pk.mass[bottom] * units.GRAVITY])])
         for slo, shi in c.extra_weight_slices:
             sel = (z >= slo) & (z < shi)
             ws = net.weights[sel]

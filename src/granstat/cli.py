@@ -1,114 +1,319 @@
-"""Command line: ``granstat pack | inspect | qmodel | wall-forces | compare-runs``."""
+"""Command line: ``granstat pack | inspect | qmodel | wall-forces | compare-runs``.
+
+A thin layer over the library.  Every command follows one error path:
+
+* every argument is checked before any work starts (ranges, finite numbers,
+  choices, output paths: the directory must exist and be writable, and an
+  existing file is replaced only with ``--force``);
+* a failure prints one line, ``granstat <command>: <what> : <problem>``, on
+  stderr and exits with 2 for bad usage, 1 for a failure during the work and
+  130 when interrupted (Ctrl-C or SIGTERM), saying what was kept; never a
+  traceback, unless ``--debug`` is given.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
+import signal
 import sys
+import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
-import numpy as np
+from . import __version__
+
+EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 1, 2, 130
+
+
+class CommandError(Exception):
+    """A failure during the work: exit code 1, one line."""
+
+    exit_code = EXIT_FAILURE
+
+
+class UsageError(CommandError):
+    """A bad argument, found before any work started: exit code 2."""
+
+    exit_code = EXIT_USAGE
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM, with what the interrupted command kept."""
+
+    def __init__(self, kept: str = "nothing was written"):
+        super().__init__(kept)
+        self.kept = kept
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (no usage block) raised as :class:`UsageError`."""
+
+    def error(self, message: str) -> None:  # noqa: D401 - argparse's hook
+        raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Shows defaults and keeps the layout of descriptions."""
+
+
+# --- argument types: each names the problem; argparse adds the option --------------------
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    value = _number(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return value
+
+
+def probability(text: str) -> float:
+    value = _number(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {text!r}")
+    return value
+
+
+def int_at_least(minimum: int) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        return value
+
+    parse.__name__ = f"integer >= {minimum}"
+    return parse
 
 
 def parse_range(text: str) -> list[int]:
-    """'0-9' -> [0..9]; '1,4,7' -> [1, 4, 7]; '5' -> [5]."""
+    """Realization indices: '0-9' -> [0..9]; '1,4,7' -> [1, 4, 7]; '5' -> [5].
+    Indices are >= 0 and must not repeat."""
     out: list[int] = []
     for part in text.split(","):
         part = part.strip()
-        if "-" in part[1:]:
-            lo, hi = part.split("-", 1) if not part.startswith("-") else (part, part)
-            lo_i, hi_i = int(lo), int(hi)
-            if hi_i < lo_i:
-                raise argparse.ArgumentTypeError(f"empty range {part!r}")
-            out.extend(range(lo_i, hi_i + 1))
-        elif part:
-            out.append(int(part))
+        if not part:
+            continue
+        lo, sep, hi = part.partition("-")
+        try:
+            lo_i = int(lo)
+            hi_i = int(hi) if sep else lo_i
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{part!r} is not an index or a range A-B of indices >= 0") from None
+        if hi_i < lo_i:
+            raise argparse.ArgumentTypeError(f"empty range {part!r}")
+        out.extend(range(lo_i, hi_i + 1))
     if not out:
         raise argparse.ArgumentTypeError(f"no indices in {text!r}")
+    seen: set[int] = set()
+    repeated = sorted({i for i in out if i in seen or seen.add(i)})
+    if repeated:
+        raise argparse.ArgumentTypeError(f"repeated indices {repeated[:5]} in {text!r}")
     return out
 
 
+def check_output(path: str | os.PathLike, what: str, *, force: bool, suffixes: Sequence[str] = (),
+                 may_exist: bool = False) -> Path:
+    """Check, before any work, that ``path`` can be written: its directory
+    exists and is writable, it is not a directory, it has one of ``suffixes``,
+    and it does not exist unless ``force`` (or ``may_exist``, for a resume)."""
+    path = Path(path)
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise UsageError(f"{what} {path}: must end in {' or '.join(suffixes)}")
+    if path.is_dir():
+        raise UsageError(f"{what} {path}: is a directory")
+    parent = path.parent
+    if not parent.is_dir():
+        raise UsageError(f"{what} {path}: directory {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UsageError(f"{what} {path}: directory {parent} is not writable")
+    if path.exists() and not (force or may_exist):
+        raise UsageError(f"{what} {path}: exists (pass --force to replace it)")
+    return path
+
+
+class Progress:
+    """``[k/N] text, elapsed, ETA`` lines on stderr."""
+
+    def __init__(self, total: int, stream=None):
+        self.total = max(int(total), 1)
+        self.t0 = time.perf_counter()
+        self.stream = stream if stream is not None else sys.stderr
+
+    def __call__(self, done: int, text: str = "") -> None:
+        elapsed = time.perf_counter() - self.t0
+        eta = elapsed / done * (self.total - done) if done else float("nan")
+        line = f"[{done}/{self.total}] {text}{', ' if text else ''}elapsed {_clock(elapsed)}"
+        if done < self.total:
+            line += f", ETA {_clock(eta)}"
+        print(line, file=self.stream, flush=True)
+
+
+def _clock(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "?"
+    m, s = divmod(int(round(seconds)), 60)
+    h, m = divmod(m, 60)
+    return f"{h}:{m:02d}:{s:02d}" if h else f"{m}:{s:02d}"
+
+
+# --- commands ------------------------------------------------------------------------
+
 def _cmd_pack(args: argparse.Namespace) -> int:
-    from .engine import PackingError, PackingParams
-    from .ensemble import pack_realizations, stderr_progress
-    from .io import write_packings
+    from .engine import PackingError, PackingParams, make_packing
+    from .ensemble import packing_summary, realization_seed
+    from .io import PackingAppender
 
     try:
         params = PackingParams(n=args.n, r_min=args.radii[0], r_max=args.radii[1], width=args.width,
-                               deformation=args.deformation, protocol=args.protocol)
+                               deformation=args.deformation, protocol=args.protocol, max_steps=args.max_steps)
     except ValueError as exc:
-        print(f"granstat pack: {exc}", file=sys.stderr)
-        return 2
+        raise UsageError(str(exc)) from None
+    if args.force and args.resume:
+        raise UsageError("--force and --resume exclude each other")
+    out = check_output(args.output, "output", force=args.force, suffixes=(".h5", ".hdf5"), may_exist=args.resume)
+    file_params = {"ensemble": args.ensemble, "base_seed": args.base_seed, **params.to_dict()}
+    writer = PackingAppender(out, file_params, resume=args.resume, ignore=("max_steps",))
+    todo = [i for i in args.indices if i not in set(writer.indices)]
+    if args.resume:
+        print(f"{out}: {len(writer.indices)} realizations already there, {len(todo)} to make", file=sys.stderr)
+    progress, done, failed = Progress(len(todo)), 0, []
     try:
-        packings = list(pack_realizations(params, args.ensemble, args.indices, args.base_seed, stderr_progress))
-    except PackingError as exc:
-        print(f"granstat pack: {exc}", file=sys.stderr)
-        return 1
-    write_packings(args.output, packings, {"ensemble": args.ensemble, "base_seed": args.base_seed,
-                                           **params.to_dict()})
-    print(f"wrote {len(packings)} packings to {args.output}", file=sys.stderr)
+        for k, index in enumerate(todo, 1):
+            label = f"{args.ensemble}/{index:05d}"
+            t0 = time.perf_counter()
+            try:
+                pk = make_packing(params, realization_seed(args.ensemble, index, args.base_seed), label=label)
+            except PackingError as exc:
+                if not args.skip_failed:
+                    kept = f"{done} new realizations kept in {out}" if done or writer.indices else "nothing kept"
+                    raise CommandError(f"{exc}; {kept} (--skip-failed goes on)") from None
+                failed.append(index)
+                progress(k, f"{label} FAILED: {exc}")
+                continue
+            writer.append(index, pk)
+            done += 1
+            progress(k, f"{label}: {packing_summary(pk)}, {time.perf_counter() - t0:.1f} s")
+    except KeyboardInterrupt:
+        raise Interrupted(f"{len(writer.indices)} complete realizations kept in {out}; "
+                          f"the same command with --resume makes the rest") from None
+    msg = f"wrote {done} packings to {out} ({len(writer.indices)} in the file)"
+    if failed:
+        msg += f"; {len(failed)} failed the static criterion and were skipped: indices {parse_range_text(failed)}"
+    print(msg, file=sys.stderr)
     return 0
 
 
+def parse_range_text(indices: Sequence[int]) -> str:
+    """[0, 1, 2, 5] -> '0-2,5' (the inverse of :func:`parse_range`)."""
+    out, run = [], []
+    for i in sorted(indices):
+        if run and i == run[-1] + 1:
+            run.append(i)
+            continue
+        if run:
+            out.append(f"{run[0]}-{run[-1]}" if len(run) > 1 else str(run[0]))
+        run = [i]
+    if run:
+        out.append(f"{run[0]}-{run[-1]}" if len(run) > 1 else str(run[0]))
+    return ",".join(out)
+
+
 def _cmd_inspect(args: argparse.Namespace) -> int:
-    from .io import FormatError, file_parameters, read_inventory
+    import numpy as np
+
+    from .engine import net_force_residual
+    from .io import FormatError, file_parameters, partial_realizations, read_inventory, read_packings, \
+        stale_temporaries
 
     status = 0
     for path in args.files:
+        for tmp in stale_temporaries(path):
+            print(f"{path}: stale temporary file {tmp} (left by a killed writer; safe to delete)")
         try:
             rows = read_inventory(path)
             params = file_parameters(path)
+            partial = partial_realizations(path)
+            residuals = {index: float(net_force_residual(pk).max()) for index, pk in read_packings(path)}
         except FormatError as exc:
             print(f"granstat inspect: {exc}", file=sys.stderr)
-            status = 1
+            status = EXIT_FAILURE
             continue
-        print(f"{path}: {len(rows)} realizations; parameters {json.dumps(params, sort_keys=True)}")
+        worst = max(residuals.values(), default=float("nan"))
+        print(f"{path}: {len(rows)} valid realizations, worst force residual {worst:.2e} m g; "
+              f"parameters {json.dumps(params, sort_keys=True)}")
+        if partial:
+            print(f"{path}: {len(partial)} interrupted append(s) {partial} (ignored; removed by pack --resume)")
         for r in rows:
+            r["force_residual"] = residuals[r["index"]]
             print("  " + " ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items()))
+        if rows and not np.isfinite(worst):
+            status = EXIT_FAILURE
     return status
 
 
 def _cmd_qmodel(args: argparse.Namespace) -> int:
-    from .qmodel import QModel
     from .io import write_qmodel
+    from .qmodel import QModel
 
     try:
         model = QModel(lattice=args.lattice, p=args.p, p_bottom=args.p_bottom, injection=args.injection)
     except ValueError as exc:
-        print(f"granstat qmodel: {exc}", file=sys.stderr)
-        return 2
-    res = model.run(args.layers, args.size, args.seed, args.realizations)
-    write_qmodel(args.output, res)
+        raise UsageError(str(exc)) from None
+    out = check_output(args.output, "output", force=args.force, suffixes=(".h5", ".hdf5", ".csv"))
+    progress = Progress(args.realizations)
+    res = model.run(args.layers, args.size, args.seed, args.realizations,
+                    progress=lambda done, total: progress(done, "realizations"))
+    write_qmodel(out, res)
     w2, err = res.w2_mean()
-    print(f"wrote {args.output}: {res.realizations} x {res.sites} sites x {len(w2)} layers; "
+    print(f"wrote {out}: {res.realizations} x {res.sites} sites x {len(w2)} layers; "
           f"<w^2> at the last layer {w2[-1]:.4f} +- {err[-1]:.4f}", file=sys.stderr)
     return 0
 
 
 def _cmd_wall_forces(args: argparse.Namespace) -> int:
-    import pandas as pd
+    from .wallforces import estimate_from_wall_forces, read_force_column
 
-    from .wallforces import estimate_from_wall_forces
-
-    path = Path(args.file)
+    if args.json:
+        check_output(args.json, "--json", force=args.force, suffixes=(".json",))
     try:
-        df = pd.read_csv(path)
-    except (OSError, ValueError) as exc:
-        print(f"granstat wall-forces: cannot read {path}: {exc}", file=sys.stderr)
-        return 2
-    col = args.column or next((c for c in df.columns if np.issubdtype(df[c].dtype, np.number)), None)
-    if col is None or col not in df.columns:
-        print(f"granstat wall-forces: {path}: no numeric column {args.column or ''}".rstrip(), file=sys.stderr)
-        return 2
-    try:
-        est = estimate_from_wall_forces(df[col].to_numpy(), bin_width=args.bin_width, tail_min=args.tail_min)
+        sample = read_force_column(args.file, column=args.column, sep=args.sep, decimal=args.decimal)
     except ValueError as exc:
-        print(f"granstat wall-forces: {path}: {exc}", file=sys.stderr)
-        return 2
-    d = est.as_dict()
-    print(",".join(d))
-    print(",".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in d.values()))
-    return 0
+        raise UsageError(str(exc)) from None
+    print(f"{args.file}: {sample.describe()}", file=sys.stderr)
+    try:
+        est = estimate_from_wall_forces(sample.forces, bin_width=args.bin_width, tail_min=args.tail_min,
+                                        p1_zero=args.p1_zero)
+    except ValueError as exc:
+        raise CommandError(f"{args.file}: {exc}") from None
+    print(est.report())
+    if args.json:
+        from .io import atomic_output
+
+        with atomic_output(args.json) as tmp:
+            tmp.write_text(json.dumps({"file": str(args.file), "column": sample.column, **est.as_dict()},
+                                      indent=1, sort_keys=True, default=_json_default) + "\n")
+    return EXIT_FAILURE if est.unphysical else 0
+
+
+def _json_default(value):
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return str(value)
 
 
 def _cmd_compare_runs(args: argparse.Namespace) -> int:
@@ -117,14 +322,26 @@ def _cmd_compare_runs(args: argparse.Namespace) -> int:
     from .analysis import EnsembleMeasurement
     from .reproduction import compare_measurements, compare_runs
 
-    a_dir, b_dir = Path(args.a), Path(args.b)
+    if args.output:
+        check_output(args.output, "--output", force=args.force, suffixes=(".csv",))
     tables = []
-    for d in (a_dir, b_dir):
+    for d in (Path(args.a), Path(args.b)):
+        if not d.is_dir():
+            raise UsageError(f"{d}: not a results directory")
         path = d / "tables" / "paper_comparison.csv"
         if not path.is_file():
-            print(f"granstat compare-runs: {path} not found (run `snakemake comparison` there first)", file=sys.stderr)
-            return 2
-        tables.append(pd.read_csv(path))
+            raise UsageError(f"{path}: not found (run `snakemake comparison` there first)")
+        try:
+            table = pd.read_csv(path)
+        except (ValueError, OSError) as exc:
+            raise CommandError(f"{path}: not a comparison table ({str(exc).splitlines()[0]})") from None
+        missing = [c for c in ("key", "quantity", "reproduced", "std_error") if c not in table.columns]
+        if missing:
+            raise CommandError(f"{path}: not a comparison table (missing columns {', '.join(missing)})")
+        for c in ("reproduced", "std_error"):
+            if not pd.api.types.is_numeric_dtype(table[c]):
+                raise CommandError(f"{path}: column {c!r} is not numeric")
+        tables.append(table)
     df = compare_runs(*tables)
     z = df["z"].dropna()
     print(f"{len(df)} quantities: {int(df['identical'].sum())} identical (independent of the change), "
@@ -133,8 +350,8 @@ def _cmd_compare_runs(args: argparse.Namespace) -> int:
           f"{int((z.abs() > 3).sum())} beyond 3 sigma")
     for _, r in df.loc[df["z"].abs() > 2].iterrows():
         print(f"  {r['key']}: {r['a']:.4g} +- {r['err_a']:.2g} -> {r['b']:.4g} +- {r['err_b']:.2g} (z = {r['z']:+.1f})")
-    for path in sorted((a_dir / "measure").glob("*.h5")):
-        other = b_dir / "measure" / path.name
+    for path in sorted((Path(args.a) / "measure").glob("*.h5")):
+        other = Path(args.b) / "measure" / path.name
         if not other.is_file():
             continue
         rows = compare_measurements(EnsembleMeasurement.load(path), EnsembleMeasurement.load(other))
@@ -142,62 +359,151 @@ def _cmd_compare_runs(args: argparse.Namespace) -> int:
                                           + (f" ({r.dof} bins)" if r.statistic == "chi2/dof" else "")
                                           for r in rows.itertuples()))
     if args.output:
-        df.to_csv(args.output, index=False)
+        from .io import atomic_output
+
+        with atomic_output(args.output) as tmp:
+            df.to_csv(tmp, index=False)
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="granstat", description=__doc__)
-    sub = ap.add_subparsers(dest="command", required=True)
+# --- parser --------------------------------------------------------------------------
 
-    p = sub.add_parser("pack", help="generate static packings into a granstat.packings HDF5 file")
-    p.add_argument("--radii", nargs=2, type=float, default=(0.4, 0.6), metavar=("R_MIN", "R_MAX"))
-    p.add_argument("--n", type=int, default=1180)
-    p.add_argument("--width", type=float, default=24.0)
-    p.add_argument("--deformation", type=float, default=1e-3)
-    p.add_argument("--protocol", default="fire")
+def build_parser() -> argparse.ArgumentParser:
+    from .engine import PROTOCOLS, PackingParams
+    from .qmodel import LATTICES, MIN_LAYERS, MIN_SIZE
+
+    defaults = PackingParams()
+    ap = _Parser(prog="granstat", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--version", action="version", version=f"granstat {__version__}")
+    ap.add_argument("--debug", action="store_true", help="show the Python traceback of a failure")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def command(name: str, help: str, description: str | None = None) -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=help, description=description or help, formatter_class=_Formatter)
+
+    force = {"action": "store_true", "help": "replace an existing output file"}
+
+    p = command("pack", "generate static packings into a granstat.packings HDF5 file",
+                "Generate static packings (Sec. II-A of the paper) into a granstat.packings file.\n"
+                "Units: lengths in mean diameters d, forces in the mean particle's weight m g.\n"
+                "Each finished realization is appended to the output at once: an interrupted run\n"
+                "keeps them, and --resume makes only the missing ones.")
+    p.add_argument("--radii", nargs=2, type=positive_float, default=(defaults.r_min, defaults.r_max),
+                   metavar=("R_MIN", "R_MAX"), help="radii uniform in [R_MIN, R_MAX] (d)")
+    p.add_argument("--n", type=int_at_least(1), default=defaults.n, help="particles per packing")
+    p.add_argument("--width", type=positive_float, default=defaults.width, help="period of the box in x (d)")
+    p.add_argument("--deformation", type=positive_float, default=defaults.deformation,
+                   help="overlap / d of a mean particle resting on the wall under its own weight")
+    p.add_argument("--protocol", choices=PROTOCOLS, default=defaults.protocol,
+                   help="md: damped MD until static (the paper's); fire: MD until settled, then FIRE")
     p.add_argument("--ensemble", default="amorphous", help="ensemble name (enters the seeds)")
     p.add_argument("--seeds", "--indices", dest="indices", type=parse_range, default=[0],
-                   help="realization indices, e.g. 0-9")
-    p.add_argument("--base-seed", type=int, default=0)
-    p.add_argument("-o", "--output", required=True)
+                   help="realization indices >= 0, e.g. 0-9 or 0,3,5-7")
+    p.add_argument("--base-seed", type=int_at_least(0), default=0)
+    p.add_argument("--max-steps", type=int_at_least(1), default=defaults.max_steps,
+                   help="step cap; a packing not static by then fails")
+    p.add_argument("--skip-failed", action="store_true",
+                   help="report packings that miss the static criterion and go on (default: stop at the first)")
+    p.add_argument("--resume", action="store_true", help="keep the realizations already in OUTPUT, make the rest")
+    p.add_argument("--force", **force)
+    p.add_argument("-o", "--output", required=True, metavar="OUTPUT", help="granstat.packings file (.h5)")
     p.set_defaults(func=_cmd_pack)
 
-    p = sub.add_parser("inspect", help="print the attributes of every realization in packing files")
-    p.add_argument("files", nargs="+")
+    p = command("inspect", "validate packing files and print every realization's attributes",
+                "Validate granstat.packings files (format, datasets, force balance) and print every\n"
+                "realization's attributes; names stale temporary files left by killed writers.")
+    p.add_argument("files", nargs="+", metavar="FILE")
     p.set_defaults(func=_cmd_inspect)
 
-    p = sub.add_parser("qmodel", help="run the q-model and write per-layer results (HDF5 or CSV)")
-    p.add_argument("--lattice", default="3d")
-    p.add_argument("--p", type=float, default=0.0)
-    p.add_argument("--p-bottom", type=float, default=None)
-    p.add_argument("--injection", action=argparse.BooleanOptionalAction, default=True)
-    p.add_argument("--layers", type=int, default=1000)
-    p.add_argument("--size", type=int, default=256)
-    p.add_argument("--realizations", type=int, default=1)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("-o", "--output", required=True)
+    p = command("qmodel", "run the q-model and write per-layer results (HDF5 or CSV)",
+                "Run the q-model of Secs. VI-VII and write per-layer results; the file carries\n"
+                "every parameter, the seed included.")
+    p.add_argument("--lattice", choices=sorted(LATTICES), default="3d",
+                   help="2d: two supporting sites; 2d3: Fig. 10a's three; 3d: fcc stacking")
+    p.add_argument("--p", type=probability, default=0.0, help="probability that a site cuts one of its bonds")
+    p.add_argument("--p-bottom", type=probability, default=None, help="p for the transmission into the last layer")
+    p.add_argument("--injection", action=argparse.BooleanOptionalAction, default=True,
+                   help="add mg = 1 per site and layer")
+    p.add_argument("--layers", type=int_at_least(MIN_LAYERS), default=1000)
+    p.add_argument("--size", type=int_at_least(MIN_SIZE), default=256,
+                   help="linear size of a layer (size sites in 2D, size^2 in 3D)")
+    p.add_argument("--realizations", type=int_at_least(1), default=1)
+    p.add_argument("--seed", type=int_at_least(0), default=0)
+    p.add_argument("--force", **force)
+    p.add_argument("-o", "--output", required=True, help="results file, .h5 or .csv")
     p.set_defaults(func=_cmd_qmodel)
 
-    p = sub.add_parser("wall-forces", help="estimate rho_0, rho_1, gamma and the Table I row from wall forces")
-    p.add_argument("file", help="CSV with one force per row")
-    p.add_argument("--column", default=None)
-    p.add_argument("--bin-width", type=float, default=0.05)
-    p.add_argument("--tail-min", type=float, default=1.5)
+    from .wallforces import INPUT_FORMAT_HELP
+
+    p = command("wall-forces", "estimate rho_0, rho_1, gamma and the Table I row from wall forces",
+                "Estimate, from a sample of particle-wall forces (Sec. IV-B), the fraction rho_0\n"
+                "of particles without contacts from above, rho_1 (from lim P(w), w -> 0), the tail\n"
+                "rate gamma of P(w) and the Table I row; each with its error, or 'not determined'.\n\n"
+                + INPUT_FORMAT_HELP)
+    p.add_argument("file", help="CSV (or other delimited text) with one force per row")
+    p.add_argument("--column", default=None, help="column name, or 0-based index; required if several are numeric")
+    p.add_argument("--sep", default=",", help="field separator, e.g. ';' or '\\t'")
+    p.add_argument("--decimal", default=".", choices=(".", ","), help="decimal mark")
+    p.add_argument("--bin-width", type=positive_float, default=0.05, help="histogram bin width (units of <F>)")
+    p.add_argument("--tail-min", type=positive_float, default=1.5, help="fit the exponential tail for w >= this")
+    p.add_argument("--p1-zero", type=positive_float, default=0.5,
+                   help="assumed P_1(0) (the paper's choice); rho_1 = lim P(w) / P_1(0)")
+    p.add_argument("--json", default=None, help="also write the estimate as JSON")
+    p.add_argument("--force", **force)
     p.set_defaults(func=_cmd_wall_forces)
 
-    p = sub.add_parser("compare-runs", help="how much two workflow runs (results directories) differ, "
-                                            "in standard errors: every reproduced number and the main distributions")
+    p = command("compare-runs", "how much two workflow runs (results directories) differ, "
+                                "in standard errors: every reproduced number and the main distributions")
     p.add_argument("a", help="results directory of the reference run")
     p.add_argument("b", help="results directory of the other run")
     p.add_argument("-o", "--output", default=None, help="CSV of the per-quantity comparison")
+    p.add_argument("--force", **force)
     p.set_defaults(func=_cmd_compare_runs)
     return ap
 
 
+def _one_line(text: str) -> str:
+    return "; ".join(line.strip() for line in str(text).splitlines() if line.strip()) or "failed"
+
+
+def _terminate(signum, frame) -> None:
+    raise Interrupted()
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    return int(args.func(args))
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv[: argv.index("--") if "--" in argv else len(argv)]
+    from .engine import PackingError
+    from .io import FormatError
+
+    prog = "granstat"
+    previous = signal.signal(signal.SIGTERM, _terminate) if hasattr(signal, "SIGTERM") else None
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        prog = f"granstat {args.command}"
+        return int(args.func(args))
+    except UsageError as exc:
+        if debug:
+            raise
+        message = str(exc)
+        print(message if message.startswith("granstat") else f"{prog}: {message}", file=sys.stderr)
+        return exc.exit_code
+    except (CommandError, FormatError, PackingError, ValueError, OSError) as exc:
+        if debug:
+            raise
+        code = exc.exit_code if isinstance(exc, CommandError) else EXIT_FAILURE
+        print(f"{prog}: {_one_line(exc)}", file=sys.stderr)
+        return code
+    except KeyboardInterrupt as exc:
+        if debug:
+            raise
+        kept = exc.kept if isinstance(exc, Interrupted) else "nothing was written"
+        print(f"{prog}: interrupted; {kept}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

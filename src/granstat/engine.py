@@ -212,11 +212,14 @@ class PackingParams:
 
 @dataclass(frozen=True)
 class Packing:
-    """A static packing and its contact forces (the ``granstat.packings`` record).
+    """A static packing and its contact forces (the ``granstat.packings`` record;
+    units of :mod:`granstat.units`, format in ``docs/packing-format.md``).
 
-    ``contact_force[k]`` is the elastic force exerted ON ``contact_pairs[k, 0]``
+    ``contact_force[k]`` is the force exerted ON ``contact_pairs[k, 0]``
     BY ``contact_pairs[k, 1]``; ``wall_force[k]`` is the upward force of the
-    wall on ``wall_particles[k]``.
+    wall on ``wall_particles[k]``; ``width`` is the period of the box in ``x``.
+    ``attrs`` is optional provenance (engine, seed, protocol, steps, softness,
+    residual, ...): what the packing *is* never depends on it.
     """
 
     position: np.ndarray
@@ -226,6 +229,7 @@ class Packing:
     contact_force: np.ndarray
     wall_particles: np.ndarray
     wall_force: np.ndarray
+    width: float
     attrs: dict = field(default_factory=dict)
 
     @property
@@ -644,12 +648,13 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "") -> Packin
     wall = np.flatnonzero(z < radius).astype(np.int32)
     delta_w = radius[wall] - z[wall]
     wall_force = kn_wall[wall] * delta_w**1.5
-    attrs = dict(seed=int(seed), width=params.width, r_min=params.r_min, r_max=params.r_max,
+    attrs = dict(engine="granstat", seed=int(seed), r_min=params.r_min, r_max=params.r_max,
                  deformation=params.deformation, protocol=params.protocol, dt=params.dt, steps=steps,
                  fire_steps=int(steps - istate[5]) if params.protocol == "fire" else 0,
                  kinetic_energy_per_particle=ke, max_force_residual=res)
     return Packing(position=np.column_stack([x, z]), radius=radius, mass=mass, contact_pairs=cp,
-                   contact_force=cf, wall_particles=wall, wall_force=wall_force, attrs=attrs)
+                   contact_force=cf, wall_particles=wall, wall_force=wall_force, width=float(params.width),
+                   attrs=attrs)
 
 
 def net_force_residual(packing: Packing) -> np.ndarray:

@@ -34,11 +34,15 @@ def pack_realizations(params: PackingParams, ensemble: str, indices: Sequence[in
         t0 = time.perf_counter()
         pk = make_packing(params, seed, label=f"{ensemble}/{index:05d}")
         if progress is not None:
-            a = pk.attrs
-            progress(f"{ensemble}/{index:05d}: {a['steps']} steps ({a['fire_steps']} FIRE), "
-                     f"{time.perf_counter() - t0:.2f} s, KE/N {a['kinetic_energy_per_particle']:.2e}, "
-                     f"residual {a['max_force_residual']:.2e}, {len(pk.contact_pairs)} contacts")
+            progress(f"{ensemble}/{index:05d}: {packing_summary(pk)}, {time.perf_counter() - t0:.2f} s")
         yield index, pk
+
+
+def packing_summary(pk: Packing) -> str:
+    """One line on how a packing from :func:`granstat.engine.make_packing` came to rest."""
+    a = pk.attrs
+    return (f"{a['steps']} steps ({a['fire_steps']} FIRE), KE/N {a['kinetic_energy_per_particle']:.2e}, "
+            f"residual {a['max_force_residual']:.2e}, {len(pk.contact_pairs)} contacts")
 
 
 def stderr_progress(line: str) -> None:

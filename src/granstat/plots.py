@@ -53,7 +53,7 @@ def _errplot(ax, x, y, e, style, **kw):
 
 def _draw_packing(ax, pk: Packing, net: ContactNetwork, z_range=(0, 12), x_range=None, line_scale=None,
                   color_intralayer: bool = False, label_nc: bool = False, rule: str = "angle"):
-    width = float(pk.attrs["width"])
+    width = pk.width
     x_range = x_range or (0, width)
     z = pk.position[:, 1]
     x = pk.position[:, 0]
@@ -87,7 +87,7 @@ def fig01(pk: Packing, intralayer_angle: float = 20.0) -> plt.Figure:
     """(a) detail of a packing, force network line width ~ |F|; (b) definition of F and W."""
     net = ContactNetwork(intralayer_angle).compute(pk)
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 4.5), gridspec_kw={"width_ratios": [2.2, 1]})
-    width = float(pk.attrs["width"])
+    width = pk.width
     _draw_packing(a, pk, net, z_range=(0, min(18, 0.75 * width)), x_range=(0, width))
     a.set_title("(a) packing detail, line width $\\propto F$")
     # (b): a particle with n_c = 2, two forces from above and its weight W
@@ -126,7 +126,7 @@ def fig02(m: EnsembleMeasurement, pk: Packing) -> plt.Figure:
     ins.set_ylim(1e-5, 2)
     ins.tick_params(labelsize=7)
     net = ContactNetwork(m.config.intralayer_angle).compute(pk)
-    _draw_packing(b, pk, net, z_range=(0, 3.2), x_range=(0, min(10.0, float(pk.attrs["width"]))),
+    _draw_packing(b, pk, net, z_range=(0, 3.2), x_range=(0, min(10.0, pk.width)),
                   color_intralayer=True, label_nc=True, rule=m.config.nc_rule_bottom)
     b.set_facecolor("0.6")
     b.set_title("(b) layer-to-layer (black) and intralayer (white); $n_c$ in red")
@@ -226,7 +226,7 @@ def fig07(m_crys: EnsembleMeasurement, m_amor: EnsembleMeasurement, pk: Packing)
     """Crystalline packings: (a) picture, (b) P(f) vs amorphous, (c) P(w) bulk and bottom."""
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
     net = ContactNetwork(m_crys.config.intralayer_angle).compute(pk)
-    width = float(pk.attrs["width"])
+    width = pk.width
     _draw_packing(axes[0], pk, net, z_range=(0, min(14, 0.6 * width)), x_range=(0, width))
     axes[0].set_title("(a)")
     b = axes[1]

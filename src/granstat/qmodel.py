@@ -34,6 +34,7 @@ incoming bonds.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numba
@@ -41,6 +42,8 @@ import numpy as np
 
 LATTICES = {"2d": (2, 1), "2d3": (3, 1), "3d": (3, 2)}  # name: (bonds per site, lateral dims)
 _CHUNK = 8192
+MIN_LAYERS = 2
+MIN_SIZE = 3
 _U64 = np.uint64
 
 
@@ -269,6 +272,19 @@ class QModelResult:
     qw2: np.ndarray
     total: np.ndarray
     rho_counts: np.ndarray
+    size: int | None = None
+    """Linear size of a layer (``sites = size`` in 2D, ``size**2`` in 3D)."""
+    seed: int | None = None
+
+    @property
+    def layers(self) -> int:
+        return int(self.w2.shape[1])
+
+    def parameters(self) -> dict:
+        """Every parameter of the run that produced this result (seed included)."""
+        return {"lattice": self.lattice, "injection": bool(self.injection), "p": self.p,
+                "p_bottom": self.p_bottom, "sites": self.sites, "size": self.size, "seed": self.seed,
+                "layers": self.layers, "realizations": self.realizations}
 
     @property
     def depth(self) -> np.ndarray:
@@ -328,13 +344,19 @@ class QModel:
     def sites_per_layer(self, size: int) -> int:
         return size ** LATTICES[self.lattice][1]
 
-    def run(self, layers: int, size: int, seed: int, realizations: int = 1) -> QModelResult:
+    def run(self, layers: int, size: int, seed: int, realizations: int = 1,
+            progress: Callable[[int, int], None] | None = None) -> QModelResult:
         """Run ``realizations`` independent columns of ``layers`` layers with
-        linear size ``size`` (``size`` sites per layer in 2D, ``size**2`` in 3D)."""
-        if layers < 2:
-            raise ValueError(f"layers must be >= 2, got {layers}")
-        if size < 3:
-            raise ValueError(f"size must be >= 3, got {size}")
+        linear size ``size`` (``size`` sites per layer in 2D, ``size**2`` in 3D);
+        ``progress(done, total)`` is called after each realization."""
+        if layers < MIN_LAYERS:
+            raise ValueError(f"layers must be >= {MIN_LAYERS}, got {layers}")
+        if size < MIN_SIZE:
+            raise ValueError(f"size must be >= {MIN_SIZE}, got {size}")
+        if realizations < 1:
+            raise ValueError(f"realizations must be >= 1, got {realizations}")
+        if seed < 0:
+            raise ValueError(f"seed must be >= 0, got {seed}")
         nb, _ = LATTICES[self.lattice]
         kind = {"2d": 0, "2d3": 1, "3d": 2}[self.lattice]
         nsites = self.sites_per_layer(size)
@@ -351,6 +373,8 @@ class QModel:
             key0 = np.random.SeedSequence([int(seed), r]).generate_state(1, dtype=np.uint64)[0]
             _run(kind, nb, size, nsites, layers, p_layer, self.injection, key0, self.w_max, self.qw_max,
                  self.nbins, w_hist, qw_hist, w2[r], qw2[r], total[r], rho)
+            if progress is not None:
+                progress(r + 1, realizations)
         return QModelResult(self.lattice, self.injection, float(self.p), self.p_bottom, nsites,
                             np.linspace(0, self.w_max, self.nbins + 1), np.linspace(0, self.qw_max, self.nbins + 1),
-                            w_hist, qw_hist, w2, qw2, total, rho)
+                            w_hist, qw_hist, w2, qw2, total, rho, size=int(size), seed=int(seed))

@@ -37,18 +37,102 @@ def table_one() -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def table_one_simulation(m: EnsembleMeasurement) -> dict:
-    """The Table I estimator (:mod:`granstat.wallforces`) applied to the simulated
-    bottom weights, beside the true rho's counted from the contacts."""
+def simulated_bottom_sample(m: EnsembleMeasurement) -> "wallforces.KnownSample":
+    """The simulated bottom as an experiment sees it: the wall forces N_j of every
+    bottom particle (not their weights W_j, which include the push of intralayer
+    neighbours below), with the truth counted from the contacts: rho_{n_c} under
+    the bottom n_c rule and P_1(0), the density of N/<N> of n_c = 1 particles
+    on [0, 0.1)."""
+    from .wallforces import KnownSample
+
+    samples = m.data["bottom_wall_forces"]
+    forces, nc, own = samples[:, 0], samples[:, 1].astype(int), samples[:, 2]
+    rho = np.bincount(nc, minlength=4) / max(nc.size, 1)
+    w1 = forces[nc == 1] / forces.mean() if forces.size else forces
+    p1 = float(np.mean(w1 < 0.1) / 0.1) if w1.size else np.nan
+    free = float(np.mean(forces < 1.05 * own)) if forces.size else np.nan
+    return KnownSample(f"simulated bottom (wall forces, {m.realizations} packings)", forces, rho, p1_zero=p1,
+                       rho0_own_weight=free)
+
+
+def table_one_rows(m: EnsembleMeasurement) -> pd.DataFrame:
+    """Table I: the paper's four rows recomputed (:func:`table_one`) and a fifth,
+    the estimator (:mod:`granstat.wallforces`) applied to the simulated bottom's
+    wall forces, beside the true rho's counted from the contacts."""
     from .wallforces import estimate_from_wall_forces
 
-    samples = m.data["bottom_weights"]
-    w, nc = samples[:, 0], samples[:, 1].astype(int)
-    true_rho = np.bincount(nc, minlength=5) / nc.size
-    est = estimate_from_wall_forces(w).as_dict()
-    est.update({"true_rho0": float(true_rho[0]), "true_rho1": float(true_rho[1]),
-                "true_mean_nc": float(np.sum(np.arange(true_rho.size) * true_rho))})
-    return est
+    sample = simulated_bottom_sample(m)
+    try:
+        est = estimate_from_wall_forces(sample.forces).as_dict()
+    except ValueError as exc:  # too few bottom particles (a small configuration)
+        est = {k: np.nan for k in ("gamma", "rho0", "rho1", "nc_rho2_eq_rho3", "alpha_rho2_eq_rho3", "nc_rho3_zero",
+                                   "alpha_rho3_zero", "gamma_err", "rho0_err", "rho1_err")}
+        est["flags"] = f"not estimated: {exc}"
+    row = {"deformation_percent": "simulation (this work)"}
+    row.update({k: est[k] for k in ("gamma", "rho0", "rho1", "nc_rho2_eq_rho3", "alpha_rho2_eq_rho3",
+                                    "nc_rho3_zero", "alpha_rho3_zero")})
+    row.update({"gamma_err": est["gamma_err"], "rho0_err": est["rho0_err"], "rho1_err": est["rho1_err"],
+                "true_rho0": float(sample.rho[0]), "true_rho1": float(sample.rho[1]),
+                "true_mean_nc": float(np.sum(np.arange(sample.rho.size) * sample.rho)), "notes": est["flags"]})
+    return pd.concat([table_one(), pd.DataFrame([row])], ignore_index=True)
+
+
+VALIDATION_SEED = 20040701
+
+
+def wall_force_validation(m: EnsembleMeasurement | None, seed: int = VALIDATION_SEED,
+                          qmodel_size: int = 64, qmodel_realizations: int = 4) -> pd.DataFrame:
+    """The wall-force estimator on samples whose truth is known, one row per
+    (sample, quantity): true value, estimate with the paper's P_1(0) = 0.5,
+    estimate with the true P_1(0) where it is known, error, z and whether the
+    data determined it.  Samples: synthetic mixtures (a narrow and a broadened
+    n_c = 0 peak, a pure exponential), q-model bottoms (Fig. 10's connectivity),
+    and the simulated bottom of ``m`` (if given)."""
+    from . import wallforces as wf
+
+    rng = np.random.default_rng(seed)
+    samples = [
+        wf.synthetic_mixture([0.1, 0.4, 0.3, 0.2], 20000, rng),
+        wf.synthetic_mixture([0.2, 0.5, 0.3, 0.0], 5000, rng),
+        wf.synthetic_mixture([0.1, 0.4, 0.3, 0.2], 20000, rng, own_weight=0.05, own_weight_spread=0.02),
+        wf.synthetic_mixture([0.0, 1.0, 0.0, 0.0], 20000, rng, own_weight=0.0, own_weight_spread=0.0,
+                             name="pure exponential (rho_1 = 1, no own weight)"),
+        wf.qmodel_bottom_sample(0.3, 0.9, 50, qmodel_size, qmodel_realizations, seed),
+        wf.qmodel_bottom_sample(0.3, 0.3, 50, qmodel_size, qmodel_realizations, seed + 1),
+    ]
+    rows = []
+    if m is not None:
+        sim = simulated_bottom_sample(m)
+        if sim.forces.size >= wf.MIN_SAMPLES:
+            samples.append(sim)
+        else:
+            rows.append({"sample": sim.name, "n": sim.forces.size, "quantity": "all", "determined": False,
+                         "flags": f"fewer than {wf.MIN_SAMPLES} bottom particles: not estimated"})
+    for smp in samples:
+        est = wf.estimate_from_wall_forces(smp.forces)
+        true_p1 = smp.p1_zero
+        with_truth = (wf.estimate_from_wall_forces(smp.forces, p1_zero=true_p1)
+                      if np.isfinite(true_p1) and true_p1 > 0 else None)
+        gamma_true = smp.gamma
+        if np.isfinite(gamma_true) and smp.name.startswith(("mixture", "pure")):  # synthetic: exact density
+            gamma_true = wf.mixture_tail_rate(smp, *est.tail_range)
+        truths = {"rho0": float(smp.rho[0]), "rho0 (own weight only)": smp.rho0_own_weight,
+                  "rho1": float(smp.rho[1]), "gamma": gamma_true,
+                  "P(0+) = rho_1 P_1(0)": float(smp.rho[1] * true_p1) if np.isfinite(true_p1) else np.nan}
+        for q, truth in truths.items():
+            e = {"rho0": est.rho0, "rho0 (own weight only)": est.rho0, "rho1": est.rho1, "gamma": est.gamma,
+                 "P(0+) = rho_1 P_1(0)": est.p_zero}[q]
+            alt = None
+            if with_truth is not None and q == "rho1":
+                alt = with_truth.rho1
+            rows.append({"sample": smp.name, "n": smp.forces.size, "quantity": q, "true": truth,
+                         "estimate": e.value, "std_error": e.error, "determined": e.determined,
+                         "z": (e.value - truth) / e.error if e.error > 0 and np.isfinite(truth) else np.nan,
+                         "estimate_true_P1(0)": alt.value if alt is not None else np.nan,
+                         "true_P1(0)": true_p1,
+                         "implied_P1(0)": est.p_zero.value / smp.rho[1] if q == "rho1" and smp.rho[1] > 0 else np.nan,
+                         "flags": "; ".join(est.flags)})
+    return pd.DataFrame(rows)
 
 
 def table_two(m: EnsembleMeasurement) -> tuple[pd.DataFrame, pd.DataFrame, summary.Value]:
@@ -347,4 +431,16 @@ def to_markdown(df: pd.DataFrame) -> str:
                  f"{r['deviation_sigma']:+.1f}" if np.isfinite(r["deviation_sigma"]) else "-",
                  "yes" if r["agrees"] else "**no**"]
         lines.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def markdown_table(df: pd.DataFrame, digits: int = 4) -> str:
+    """Any table as plain Markdown (floats to ``digits`` significant digits, NaN as '-')."""
+    def cell(v) -> str:
+        if isinstance(v, (float, np.floating)):
+            return "-" if not np.isfinite(v) else f"{v:.{digits}g}"
+        return str(v).replace("|", "/")
+
+    lines = ["| " + " | ".join(map(str, df.columns)) + " |", "|" + "---|" * len(df.columns)]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in df.itertuples(index=False)]
     return "\n".join(lines) + "\n"

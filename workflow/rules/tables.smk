@@ -1,7 +1,8 @@
 # The paper's tables and the paper-vs-reproduction comparison.
 
 TABLES = {
-    "table1": ["results/tables/table1_rubber.csv", "results/tables/table1_rubber.tex"],
+    "table1": ["results/tables/table1_rubber.csv", "results/tables/table1_rubber.tex",
+               "results/tables/wall_force_validation.csv", "results/tables/wall_force_validation.md"],
     "table2": ["results/tables/table2_ncnb.csv", "results/tables/table2_ncnb.tex"],
     "comparison": ["results/tables/paper_comparison.csv", "results/tables/paper_comparison.md",
                    "results/tables/qmodel_relaxation.csv"],
@@ -17,6 +18,8 @@ rule table1:
     output:
         report(TABLES["table1"][0], caption="../report/table1.rst", category="Tables"),
         TABLES["table1"][1],
+        TABLES["table1"][2],
+        TABLES["table1"][3],
     params:
         table="table1",
     log:

@@ -19,19 +19,15 @@ with rule_log(snakemake) as log:
             tmp.write_text(text)
 
     if table == "table1":
-        t1 = reproduction.table_one()
-        sim = reproduction.table_one_simulation(EnsembleMeasurement.load(inp["amorphous"]))
-        rows = t1.to_dict("records")
-        rows.append({"deformation_percent": "simulation (this work)", "gamma": sim["gamma"], "rho0": sim["rho0"],
-                     "rho1": sim["rho1"], "nc_rho2_eq_rho3": sim["nc_rho2_eq_rho3"],
-                     "alpha_rho2_eq_rho3": sim["alpha_rho2_eq_rho3"], "nc_rho3_zero": sim["nc_rho3_zero"],
-                     "alpha_rho3_zero": sim["alpha_rho3_zero"], "true_rho0": sim["true_rho0"],
-                     "true_rho1": sim["true_rho1"], "true_mean_nc": sim["true_mean_nc"]})
-        df = pd.DataFrame(rows)
+        m = EnsembleMeasurement.load(inp["amorphous"])
+        df = reproduction.table_one_rows(m)
         write(out[0], df.to_csv(index=False))
         cols = ["deformation_percent", "gamma", "rho0", "rho1", "nc_rho2_eq_rho3", "alpha_rho2_eq_rho3",
                 "nc_rho3_zero", "alpha_rho3_zero"]
-        write(out[1], df[cols].to_latex(index=False, float_format="%.2f"))
+        write(out[1], df[cols].to_latex(index=False, float_format="%.2f", na_rep="--"))
+        val = reproduction.wall_force_validation(m)
+        write(out[2], val.to_csv(index=False))
+        write(out[3], "# The wall-force estimator on data whose truth is known\n\n" + reproduction.markdown_table(val))
     elif table == "table2":
         frac, err, coord = reproduction.table_two(EnsembleMeasurement.load(inp["amorphous"]))
         long = frac.stack().rename("percent").to_frame().join(err.stack().rename("std_error"))
