@@ -131,10 +131,10 @@ def check_output(path: str | os.PathLike, what: str, *, force: bool, suffixes: S
     exists and is writable, it is not a directory, it has one of ``suffixes``,
     and it does not exist unless ``force`` (or ``may_exist``, for a resume)."""
     path = Path(path)
-    if suffixes and path.suffix.lower() not in suffixes:
-        raise UsageError(f"{what} {path}: must end in {' or '.join(suffixes)}")
     if path.is_dir():
         raise UsageError(f"{what} {path}: is a directory")
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise UsageError(f"{what} {path}: must end in {' or '.join(suffixes)}")
     parent = path.parent
     if not parent.is_dir():
         raise UsageError(f"{what} {path}: directory {parent} does not exist")
@@ -293,12 +293,12 @@ def _cmd_wall_forces(args: argparse.Namespace) -> int:
         sample = read_force_column(args.file, column=args.column, sep=args.sep, decimal=args.decimal)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    print(f"{args.file}: {sample.describe()}", file=sys.stderr)
     try:
         est = estimate_from_wall_forces(sample.forces, bin_width=args.bin_width, tail_min=args.tail_min,
                                         p1_zero=args.p1_zero)
     except ValueError as exc:
-        raise CommandError(f"{args.file}: {exc}") from None
+        raise CommandError(f"{args.file}: {sample.describe()}: {exc}") from None
+    print(f"{args.file}: {sample.describe()}", file=sys.stderr)
     print(est.report())
     if args.json:
         from .io import atomic_output

@@ -102,7 +102,8 @@ def read_force_column(path: str | Path, column: str | None = None, sep: str = ",
         raw = pd.read_csv(path, header=None, sep=sep, decimal=decimal, dtype=str, skip_blank_lines=True,
                           comment="#", engine="python")
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError) as exc:
-        raise ValueError(f"{path}: cannot read as delimited text ({str(exc).splitlines()[0] if str(exc) else 'empty'})") from None
+        why = str(exc).strip().splitlines()[0] if str(exc).strip() else "empty"
+        raise ValueError(f"{path}: cannot read as delimited text with --sep {sep!r} ({why})") from None
     if raw.empty:
         raise ValueError(f"{path}: no rows")
 

@@ -1,0 +1,244 @@
+"""The command line: one error path for bad input, nothing lost on interruption, resumable packs."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+SMALL = ["--n", "120", "--width", "8"]  # a packing in a fraction of a second
+
+
+def granstat(*args, cwd=None, check_rc=None, timeout=300):
+    res = subprocess.run([sys.executable, "-m", "granstat.cli", *map(str, args)], capture_output=True, text=True,
+                         cwd=cwd, timeout=timeout)
+    if check_rc is not None:
+        assert res.returncode == check_rc, res.stderr
+    return res
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    """Inputs for the bad-input table: a real packing file, a measurement-free results dir, CSVs."""
+    d = tmp_path_factory.mktemp("inputs")
+    granstat("pack", *SMALL, "--seeds", "0", "-o", d / "good.h5", check_rc=0)
+    (d / "truncated.h5").write_bytes((d / "good.h5").read_bytes()[:3000])
+    with h5py.File(d / "foreign.h5", "w") as f:
+        f["x"] = np.arange(3)
+    (d / "garbage.h5").write_text("not hdf5")
+    (d / "text.csv").write_text("name\n" + "\n".join(f"grain{i}" for i in range(300)) + "\n")
+    rng = np.random.default_rng(0)
+    forces = rng.gamma(2.0, 1.0, 400)
+    (d / "two_columns.csv").write_text("id,force\n" + "\n".join(f"{i},{f:.6f}" for i, f in enumerate(forces)) + "\n")
+    (d / "semicolon.csv").write_text("id;force\n" + "\n".join(f"{i};{f:.6f}".replace(".", ",")
+                                                              for i, f in enumerate(forces)) + "\n")
+    (d / "few.csv").write_text("force\n1.0\n2.0\n3.0\n")
+    (d / "negative.csv").write_text("force\n" + "\n".join(str(v) for v in np.r_[forces, -1.0]) + "\n")
+    (d / "existing.json").write_text("{}")
+    (d / "existing.csv").write_text("x\n")
+    bad_run = d / "bad_run" / "tables"
+    bad_run.mkdir(parents=True)
+    (bad_run / "paper_comparison.csv").write_text('key,quantity\n"unclosed,1\n')
+    cols_run = d / "cols_run" / "tables"
+    cols_run.mkdir(parents=True)
+    (cols_run / "paper_comparison.csv").write_text("key,value\na,1\n")
+    (d / "a_dir").mkdir()
+    return d
+
+
+BAD_INPUTS = [
+    # pack
+    ("pack", ["--seeds", "-3", "-o", "{out}/p.h5"], "--seeds"),
+    ("pack", ["--seeds", "0-1,1", "-o", "{out}/p.h5"], "repeated"),
+    ("pack", ["--seeds", "a-b", "-o", "{out}/p.h5"], "--seeds"),
+    ("pack", ["--width", "inf", "-o", "{out}/p.h5"], "--width"),
+    ("pack", ["--width", "nan", "-o", "{out}/p.h5"], "--width"),
+    ("pack", ["--width", "2", "-o", "{out}/p.h5"], "width"),
+    ("pack", ["--n", "0", "-o", "{out}/p.h5"], "--n"),
+    ("pack", ["--radii", "0.6", "0.4", "-o", "{out}/p.h5"], "r_min"),
+    ("pack", ["--protocol", "foo", "-o", "{out}/p.h5"], "--protocol"),
+    ("pack", ["--deformation", "0.5", "-o", "{out}/p.h5"], "deformation"),
+    ("pack", ["--max-steps", "0", "-o", "{out}/p.h5"], "--max-steps"),
+    ("pack", ["-o", "{out}/missing/dir/p.h5"], "does not exist"),
+    ("pack", ["-o", "{inp}/a_dir"], "is a directory"),
+    ("pack", ["-o", "{inp}/good.h5"], "exists"),
+    ("pack", ["-o", "{out}/p.txt"], ".h5"),
+    ("pack", ["--force", "--resume", "-o", "{out}/p.h5"], "exclude"),
+    ("pack", ["--resume", "--n", "121", "--width", "8", "-o", "{inp}/good.h5"], "different parameters"),
+    ("pack", ["--resume", "-o", "{inp}/garbage.h5"], "garbage.h5"),
+    ("pack", [], "--output"),
+    # qmodel
+    ("qmodel", ["--size", "0", "-o", "{out}/q.h5"], "--size"),
+    ("qmodel", ["--realizations=-2", "-o", "{out}/q.h5"], "--realizations"),
+    ("qmodel", ["--layers", "1", "-o", "{out}/q.h5"], "--layers"),
+    ("qmodel", ["--p", "1.5", "-o", "{out}/q.h5"], "--p"),
+    ("qmodel", ["--seed", "-1", "-o", "{out}/q.h5"], "--seed"),
+    ("qmodel", ["--lattice", "4d", "-o", "{out}/q.h5"], "--lattice"),
+    ("qmodel", ["--lattice", "2d", "--p", "0.3", "-o", "{out}/q.h5"], "three bonds"),
+    ("qmodel", ["-o", "{inp}/existing.csv"], "exists"),
+    ("qmodel", ["-o", "{out}/q.txt"], ".csv"),
+    # inspect
+    ("inspect", ["{out}/missing.h5"], "no such"),
+    ("inspect", ["{inp}/truncated.h5"], "truncated.h5"),
+    ("inspect", ["{inp}/foreign.h5"], "not a granstat.packings file"),
+    ("inspect", ["{inp}/garbage.h5"], "garbage.h5"),
+    # wall-forces
+    ("wall-forces", ["{inp}/text.csv"], "no numeric column"),
+    ("wall-forces", ["{inp}/two_columns.csv"], "--column"),
+    ("wall-forces", ["{inp}/two_columns.csv", "--column", "F"], "no column 'F'"),
+    ("wall-forces", ["{inp}/semicolon.csv"], "--sep"),
+    ("wall-forces", ["{inp}/semicolon.csv", "--sep", ";", "--column", "force"], "--decimal"),
+    ("wall-forces", ["{out}/missing.csv"], "no such file"),
+    ("wall-forces", ["{inp}/few.csv"], "at least 200"),
+    ("wall-forces", ["{inp}/negative.csv"], "negative"),
+    ("wall-forces", ["{inp}/two_columns.csv", "--column", "force", "--json", "{inp}/existing.json"], "exists"),
+    ("wall-forces", ["{inp}/two_columns.csv", "--bin-width", "0"], "--bin-width"),
+    ("wall-forces", ["{inp}/two_columns.csv", "--decimal", ";"], "--decimal"),
+    # compare-runs
+    ("compare-runs", ["{inp}/bad_run", "{inp}/bad_run"], "paper_comparison.csv"),
+    ("compare-runs", ["{inp}/cols_run", "{inp}/cols_run"], "missing columns"),
+    ("compare-runs", ["{out}/nowhere", "{inp}/cols_run"], "not a results directory"),
+    ("compare-runs", ["{inp}/cols_run", "{inp}/cols_run", "-o", "{inp}/existing.csv"], "exists"),
+    # the top level
+    (None, [], "COMMAND"),
+    ("frobnicate", [], "invalid choice"),
+    ("pack", ["--no-such-flag", "-o", "{out}/p.h5"], "unrecognized"),
+]
+
+
+@pytest.mark.parametrize("command, args, names", BAD_INPUTS,
+                         ids=[f"{c}-{i}" for i, (c, _, _) in enumerate(BAD_INPUTS)])
+def test_bad_input_gives_one_line_and_leaves_nothing(tmp_path, files, command, args, names):
+    out = tmp_path / "out"
+    out.mkdir()
+    before = {p: p.stat().st_mtime_ns for p in files.rglob("*")}
+    argv = ([command] if command else []) + [a.format(out=out, inp=files) for a in args]
+    res = granstat(*argv)
+    assert res.returncode != 0
+    assert "Traceback" not in res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    assert names in lines[0], lines[0]
+    assert lines[0].startswith("granstat")
+    assert list(out.rglob("*")) == [], "a failed command left a file behind"
+    assert {p: p.stat().st_mtime_ns for p in files.rglob("*")} == before, "a failed command touched its inputs"
+
+
+def test_usage_errors_exit_2_and_failures_exit_1(files, tmp_path):
+    assert granstat("qmodel", "--size", "0", "-o", tmp_path / "q.h5").returncode == 2
+    assert granstat("inspect", files / "truncated.h5").returncode == 1
+    res = granstat("--debug", "wall-forces", files / "few.csv")
+    assert "Traceback" in res.stderr  # --debug shows it
+
+
+def test_version_and_help_show_defaults_and_units():
+    from granstat import __version__
+
+    assert __version__ in granstat("--version", check_rc=0).stdout
+    text = granstat("pack", "--help", check_rc=0).stdout
+    assert "default: 1180" in text and "mean diameters" in text and "{md,fire}" in text
+    assert "Input:" in granstat("wall-forces", "--help", check_rc=0).stdout
+
+
+def test_wall_forces_reads_headerless_and_decimal_comma_files(tmp_path):
+    rng = np.random.default_rng(1)
+    forces = 1.0 + rng.gamma(2.0, 1.0, 2000)
+    plain = tmp_path / "plain.csv"
+    plain.write_text("\n".join(f"{f:.6f}" for f in forces) + "\n")
+    res = granstat("wall-forces", plain, check_rc=None)
+    assert "2000 forces from column '0' (no header row" in res.stderr  # the first force is not lost
+    comma = tmp_path / "comma.csv"
+    comma.write_text("id;F\n" + "\n".join(f"{i};{f:.6f}".replace(".", ",") for i, f in enumerate(forces)) + "\n")
+    res2 = granstat("wall-forces", comma, "--sep", ";", "--decimal", ",", "--column", "F",
+                    "--json", tmp_path / "e.json")
+    assert "2000 forces from column 'F' (header row" in res2.stderr
+    import json
+
+    est = json.loads((tmp_path / "e.json").read_text())
+    assert est["samples"] == 2000 and est["column"] == "F"
+    assert res.stdout == res2.stdout  # the same forces give the same estimate
+
+
+def test_qmodel_files_carry_every_parameter(tmp_path):
+    from granstat.io import read_qmodel
+
+    granstat("qmodel", "--lattice", "2d3", "--p", "0.3", "--layers", "20", "--size", "64", "--realizations", "2",
+             "--seed", "11", "-o", tmp_path / "q.h5", check_rc=0)
+    granstat("qmodel", "--lattice", "2d3", "--p", "0.3", "--layers", "20", "--size", "64", "--realizations", "2",
+             "--seed", "11", "-o", tmp_path / "q.csv", check_rc=0)
+    q = read_qmodel(tmp_path / "q.h5").parameters()
+    assert q["seed"] == 11 and q["layers"] == 20 and q["realizations"] == 2 and q["size"] == 64 and q["p"] == 0.3
+    head = [line for line in (tmp_path / "q.csv").read_text().splitlines() if line.startswith("#")]
+    assert "# seed = 11" in head and "# layers = 20" in head and "# lattice = \"2d3\"" in head
+
+
+def test_pack_skip_failed_reports_and_goes_on(tmp_path):
+    res = granstat("pack", *SMALL, "--seeds", "0-1", "--max-steps", "300", "--skip-failed", "-o", tmp_path / "p.h5")
+    assert res.returncode == 0 and "2 failed the static criterion" in res.stderr and "0-1" in res.stderr
+    res = granstat("pack", *SMALL, "--seeds", "0-1", "--max-steps", "300", "-o", tmp_path / "q.h5")
+    assert res.returncode == 1 and "Traceback" not in res.stderr
+    assert "max_steps" in res.stderr.strip().splitlines()[-1]
+
+
+def _wait_for(proc, text, timeout=120):
+    """Read the child's stderr until a line containing ``text``; returns what was read."""
+    seen = []
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        line = proc.stderr.readline()
+        if not line:
+            break
+        seen.append(line)
+        if text in line:
+            return "".join(seen)
+    raise AssertionError(f"{text!r} not seen: {''.join(seen)}")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+def test_interrupted_pack_keeps_its_realizations_and_resumes_to_the_same_bytes(tmp_path, sig):
+    from granstat.io import read_packings
+
+    args = ["pack", "--n", "300", "--width", "10", "--seeds", "0-4"]
+    reference = tmp_path / "reference.h5"
+    granstat(*args, "-o", reference, check_rc=0)
+    out = tmp_path / "interrupted.h5"
+    proc = subprocess.Popen([sys.executable, "-m", "granstat.cli", *args, "-o", str(out)],
+                            stderr=subprocess.PIPE, text=True)
+    _wait_for(proc, "[2/5]")  # printed after realization 1 is appended and the file closed
+    proc.send_signal(sig)
+    rest = proc.communicate(timeout=60)[1]
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130
+        assert "interrupted" in rest and "kept in" in rest and "Traceback" not in rest
+    kept = [i for i, _ in read_packings(out)]
+    assert kept[:2] == [0, 1] and len(kept) < 5
+    res = granstat(*args, "--resume", "-o", out, check_rc=0)
+    assert f"{len(kept)} realizations already there" in res.stderr
+    assert out.read_bytes() == reference.read_bytes()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], "temporary files left behind"
+
+
+def test_inspect_names_stale_temporaries_and_validates_datasets(tmp_path, files):
+    path = tmp_path / "p.h5"
+    path.write_bytes((files / "good.h5").read_bytes())
+    (tmp_path / ".p.h5.abc123.tmp.h5").write_bytes(b"")
+    res = granstat("inspect", path, check_rc=0)
+    assert "stale temporary file" in res.stdout and "worst force residual" in res.stdout
+    with h5py.File(path, "a") as f:
+        f["realizations/00000/radius"][0] = -1.0
+    res = granstat("inspect", path)
+    assert res.returncode == 1 and "radius and mass must be > 0" in res.stderr
+
+
+def test_outputs_are_created_with_the_umask(tmp_path):
+    old = os.umask(0o022)
+    try:
+        granstat("qmodel", "--layers", "5", "--size", "8", "-o", tmp_path / "q.csv", check_rc=0)
+    finally:
+        os.umask(old)
+    assert (tmp_path / "q.csv").stat().st_mode & 0o777 == 0o644
