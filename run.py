@@ -5,6 +5,7 @@
     python3 run.py test       # create .venv if needed, then the test suite (pytest)
     python3 run.py ci         # the small CI configuration of the workflow
     python3 run.py bench      # the benchmarks in bench/
+    python3 run.py setup      # only the set-up: .venv with granstat (then .venv/bin/granstat)
 
 Extra arguments are passed on (to snakemake or pytest).
 """
@@ -37,11 +38,15 @@ def ensure_venv() -> None:
 
 
 def main() -> int:
-    if len(sys.argv) < 2 or sys.argv[1] not in {"paper", "test", "ci", "bench"}:
+    if len(sys.argv) < 2 or sys.argv[1] not in {"paper", "test", "ci", "bench", "setup"}:
         print(__doc__)
         return 2
     task, extra = sys.argv[1], sys.argv[2:]
     ensure_venv()
+    if task == "setup":
+        print(f"granstat is installed in {VENV}: run {BIN / 'granstat'} --help, or activate the venv with "
+              f"`source {BIN / 'activate'}`")
+        return 0
     env = dict(os.environ, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}")
     cores = str(os.cpu_count() or 1)
     if task == "paper":

@@ -30,8 +30,8 @@ from granstat.engine import PackingError, PackingParams, initial_gas, make_packi
 PAPER = PackingParams(n=1180, r_min=0.4, r_max=0.6, width=24.0, deformation=1e-3)
 
 LAMMPS_REFERENCE = 1.1e7
-"""LAMMPS particle-steps/s on this system on one core of the machine the targets were set on
-(issue 2).  Wall times are also printed scaled to that speed, with LAMMPS, measured in the
+"""LAMMPS particle-steps/s on this system on one core of the reference machine on which the
+performance targets in the README were set.  Wall times are also printed scaled to that speed, with LAMMPS, measured in the
 same run, as the yardstick: the speed of a shared virtual machine drifts by 30-40 % from day
 to day (LAMMPS itself measured 8.3e6 and 1.14e7 here on two days)."""
 

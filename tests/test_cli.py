@@ -104,6 +104,13 @@ BAD_INPUTS = [
     ("compare-runs", ["{inp}/cols_run", "{inp}/cols_run"], "missing columns"),
     ("compare-runs", ["{out}/nowhere", "{inp}/cols_run"], "not a results directory"),
     ("compare-runs", ["{inp}/cols_run", "{inp}/cols_run", "-o", "{inp}/existing.csv"], "exists"),
+    # analyse
+    ("analyse", ["{out}/missing.h5"], "no such file"),
+    ("analyse", ["{inp}/good.h5"], "at least 2"),
+    ("analyse", ["{inp}/good.h5", "--bulk", "30", "10"], "bulk"),
+    ("analyse", ["{inp}/good.h5", "--nc-rule-bulk", "steep"], "--nc-rule-bulk"),
+    ("analyse", ["{inp}/foreign.h5"], "not a granstat.packings file"),
+    ("analyse", ["{inp}/good.h5", "--json", "{inp}/existing.json"], "exists"),
     # the top level
     (None, [], "COMMAND"),
     ("frobnicate", [], "invalid choice"),
@@ -242,3 +249,35 @@ def test_outputs_are_created_with_the_umask(tmp_path):
     finally:
         os.umask(old)
     assert (tmp_path / "q.csv").stat().st_mode & 0o777 == 0o644
+
+
+def test_analyse_prints_the_paper_numbers_of_any_packing_file(tmp_path, small_packings):
+    """A file written as version 1, and its realizations re-written with plain h5py
+    without any provenance: the same numbers, equal to the library's measurement."""
+    import json
+
+    from granstat.analysis import AnalysisConfig, EnsembleMeasurement
+    from granstat.io import write_packings
+    from granstat.summary import paper_numbers
+
+    v2 = tmp_path / "v2.h5"
+    write_packings(v2, list(enumerate(small_packings)))
+    bare = tmp_path / "bare.h5"
+    with h5py.File(v2) as src, h5py.File(bare, "w") as dst:
+        dst.attrs["format"], dst.attrs["format_version"] = "granstat.packings", 2
+        for name, g in src["realizations"].items():
+            h = dst.create_group(f"realizations/{name}")
+            h.attrs["width"] = g.attrs["width"]
+            for key in g:
+                h[key] = g[key][()]
+    for path in (v2, bare):
+        granstat("analyse", path, "--bulk", "2", "8", "--json", path.with_suffix(".json"), check_rc=0)
+    a, b = (json.loads(p.with_suffix(".json").read_text()) for p in (v2, bare))
+    assert a["realizations"] == 4 and abs(sum(a["rho_bulk"]["value"]) - 1) < 0.02
+    m = EnsembleMeasurement(AnalysisConfig(bulk=(2.0, 8.0))).compute(enumerate(small_packings))
+    direct = paper_numbers(m)
+    for key in ("rho_bulk", "rho_bottom", "table2_pct", "coordination_bulk"):
+        np.testing.assert_allclose(a[key]["value"], direct[key][0])
+    # the scatter subsample is seeded by the provenance seed; the printed numbers do not use it
+    for key in ("rho_bulk", "rho_bottom", "table2_pct", "coordination_bulk", "top_surface", "f2_bulk"):
+        np.testing.assert_allclose(a[key]["value"], b[key]["value"])

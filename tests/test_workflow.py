@@ -96,4 +96,4 @@ def test_compare_runs_of_a_run_with_itself(ci_run, tmp_path, capsys):
     assert "amorphous: P(f_bulk) chi2/dof = 0.00" in out and "crystalline:" in out
     assert pd.read_csv(tmp_path / "z.csv")["identical"].all()
     assert main(["compare-runs", str(ci_run / "results"), str(tmp_path / "nowhere")]) == 2
-    assert "nowhere/tables/paper_comparison.csv not found" in capsys.readouterr().err
+    assert "nowhere: not a results directory" in capsys.readouterr().err

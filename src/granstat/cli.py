@@ -1,4 +1,4 @@
-"""Command line: ``granstat pack | inspect | qmodel | wall-forces | compare-runs``.
+"""Command line: ``granstat pack | inspect | analyse | qmodel | wall-forces | compare-runs``.
 
 A thin layer over the library.  Every command follows one error path:
 
@@ -366,6 +366,59 @@ def _cmd_compare_runs(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_analyse(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .analysis import AnalysisConfig, EnsembleMeasurement
+    from .io import atomic_output, read_packings
+    from .summary import paper_numbers
+
+    try:
+        config = AnalysisConfig(bulk=tuple(args.bulk), nc_rule_bulk=args.nc_rule_bulk,
+                                nc_rule_bottom=args.nc_rule_bottom, intralayer_angle=args.intralayer_angle)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    for path in args.files:
+        if not Path(path).is_file():
+            raise UsageError(f"{path}: no such file")
+    for flag, path, suffix in (("--json", args.json, ".json"), ("--csv", args.csv, ".csv")):
+        if path:
+            check_output(path, flag, force=args.force, suffixes=(suffix,))
+    m = EnsembleMeasurement(config)
+    progress = Progress(len(args.files))
+    for k, path in enumerate(args.files, 1):
+        m.compute(read_packings(path))
+        progress(k, f"{path}: {m.realizations} realizations so far")
+    if m.realizations < 2:
+        raise CommandError(f"{m.realizations} realization(s) in {', '.join(map(str, args.files))}: "
+                           "errors need at least 2")
+    numbers = paper_numbers(m)
+    print(f"{m.realizations} packings from {len(args.files)} file(s); bulk {config.bulk[0]:g} <= h < "
+          f"{config.bulk[1]:g}; n_c rules: bulk {config.nc_rule_bulk}, bottom {config.nc_rule_bottom}")
+    for name, (value, error) in numbers.items():
+        if value.ndim == 0:
+            print(f"{name:18s} {value:.4f} +- {error:.4f}")
+        elif value.ndim == 1:
+            print(f"{name:18s} " + "  ".join(f"{v:.4f}+-{e:.4f}" for v, e in zip(value, error)))
+        else:
+            print(f"{name:18s} [n_c][n_b], percent")
+            for i, (row, erow) in enumerate(zip(value, error)):
+                print(f"  n_c={i}  " + "  ".join(f"{v:6.2f}+-{e:4.2f}" for v, e in zip(row, erow)))
+    if args.json:
+        doc = {"files": [str(p) for p in args.files], "realizations": m.realizations, "config": config.to_dict(),
+               **{k: {"value": np.asarray(v).tolist(), "error": np.asarray(e).tolist()} for k, (v, e) in numbers.items()}}
+        with atomic_output(args.json) as tmp:
+            tmp.write_text(json.dumps(doc, indent=1) + "\n")
+    if args.csv:
+        lines = ["quantity,index,value,std_error"]
+        for k, (v, e) in numbers.items():
+            for idx in np.ndindex(v.shape):
+                lines.append(f"{k},{'/'.join(map(str, idx))},{float(v[idx])!r},{float(e[idx])!r}")
+        with atomic_output(args.csv) as tmp:
+            tmp.write_text("\n".join(lines) + "\n")
+    return 0
+
+
 # --- parser --------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
@@ -451,6 +504,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", default=None, help="also write the estimate as JSON")
     p.add_argument("--force", **force)
     p.set_defaults(func=_cmd_wall_forces)
+
+    from .analysis import NC_RULES
+
+    p = command("analyse", "the paper's numbers, with errors, for any granstat.packings files",
+                "Measure packing files as the workflow does (granstat.analysis.EnsembleMeasurement) and\n"
+                "print the paper's numbers with their errors: bulk and bottom rho_{n_c}, Table II, the bulk\n"
+                "<n_c + n_b>, the top surface, bulk <f^2> and <w^2>, and the peak of the bulk P(f).\n"
+                "The files may come from any source (docs/packing-format.md).")
+    p.add_argument("files", nargs="+", metavar="FILE")
+    p.add_argument("--bulk", nargs=2, type=_number, default=(10.0, 30.0), metavar=("LO", "HI"),
+                   help="bulk region LO <= h < HI (d)")
+    p.add_argument("--nc-rule-bulk", choices=NC_RULES, default="none", help="intralayer rule for n_c in the bulk")
+    p.add_argument("--nc-rule-bottom", choices=NC_RULES, default="angle", help="intralayer rule at the bottom")
+    p.add_argument("--intralayer-angle", type=_number, default=20.0, help="the angle rule's angle (degrees)")
+    p.add_argument("--json", default=None, help="also write the numbers as JSON")
+    p.add_argument("--csv", default=None, help="also write the numbers as CSV (quantity, index, value, error)")
+    p.add_argument("--force", **force)
+    p.set_defaults(func=_cmd_analyse)
 
     p = command("compare-runs", "how much two workflow runs (results directories) differ, "
                                 "in standard errors: every reproduced number and the main distributions")

@@ -201,3 +201,22 @@ def tails_check(m: EnsembleMeasurement, region: str) -> dict[str, Value]:
     return {"alpha": Value(alpha, alpha_err), "gamma": Value(w_fit.rate, w_fit.rate_err),
             "mean_nc": Value(mean_nc, mean_nc_e), "alpha_mean_nc": Value(alpha * mean_nc, alpha_err * mean_nc),
             "n_eff": Value(n_eff, np.nan), "alpha_n_eff": Value(alpha * n_eff, alpha_err * n_eff)}
+
+
+def paper_numbers(m: EnsembleMeasurement, kmax: int = 4) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The paper's headline numbers of one measured ensemble, each as (value, error)
+    arrays, under the names ``granstat analyse`` prints: bulk and bottom
+    rho_{n_c} (n_c = 0..kmax; Fig. 5), Table II in percent ([n_c][n_b]), the
+    bulk <n_c + n_b>, the top surface, the bulk <f^2> and <w^2> (Fig. 11) and
+    the position of the peak of the bulk P(f) (Sec. II-B)."""
+    out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    for region in ("bulk", "bottom"):
+        rho, err = rho_nc(m, region)
+        out[f"rho_{region}"] = (rho[: kmax + 1], err[: kmax + 1])
+    frac, err = ncnb_table(m, kmax)
+    out["table2_pct"] = (100 * frac, 100 * err)
+    for name, v in (("coordination_bulk", coordination(m)), ("top_surface", top_surface(m)),
+                    ("f2_bulk", bulk_value(m, "f2")), ("w2_bulk", bulk_value(m, "w2")),
+                    ("pf_peak", peak_position(m, "f_bulk"))):
+        out[name] = (np.array(v.value), np.array(v.err))
+    return out
