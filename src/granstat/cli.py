@@ -1,4 +1,4 @@
-"""Command line: ``granstat pack | inspect | analyse | qmodel | wall-forces | compare-runs``.
+"""Command line: ``granstat pack | import | inspect | analyse | qmodel | wall-forces | compare-runs``.
 
 A thin layer over the library.  Every command follows one error path:
 
@@ -75,6 +75,13 @@ def positive_float(text: str) -> float:
     value = _number(text)
     if not value > 0:
         raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return value
+
+
+def _nonnegative(text: str) -> float:
+    value = _number(text)
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
     return value
 
 
@@ -186,6 +193,21 @@ def _cmd_pack(args: argparse.Namespace) -> int:
         raise UsageError("--force and --resume exclude each other")
     out = check_output(args.output, "output", force=args.force, suffixes=(".h5", ".hdf5"), may_exist=args.resume)
     file_params = {"ensemble": args.ensemble, "base_seed": args.base_seed, **params.to_dict()}
+    if args.engine == "lammps":
+        from .lammps import Friction, find_lmp, make_packing_lammps
+
+        try:
+            lmp = find_lmp()
+            friction = Friction(args.friction, args.rolling_friction) if args.friction > 0 else None
+        except (PackingError, ValueError) as exc:
+            raise UsageError(str(exc)) from None
+        file_params.update(engine="lammps", protocol="md", friction=args.friction,
+                           rolling_friction=args.rolling_friction if args.friction > 0 else 0.0)
+
+        def make_packing(p, seed, label):  # noqa: F811 - the LAMMPS engine, same signature
+            return make_packing_lammps(p, seed, label=label, friction=friction, lmp=lmp)
+    elif args.friction > 0:
+        raise UsageError("--friction needs --engine lammps (granstat's engine is frictionless, as the paper)")
     writer = PackingAppender(out, file_params, resume=args.resume, ignore=("max_steps",))
     todo = [i for i in args.indices if i not in set(writer.indices)]
     if args.resume:
@@ -206,7 +228,8 @@ def _cmd_pack(args: argparse.Namespace) -> int:
                 continue
             writer.append(index, pk)
             done += 1
-            progress(k, f"{label}: {packing_summary(pk)}, {time.perf_counter() - t0:.1f} s")
+            summary = packing_summary(pk) if args.engine == "granstat" else f"{pk.attrs['steps']} steps (LAMMPS)"
+            progress(k, f"{label}: {summary}, {time.perf_counter() - t0:.1f} s")
     except KeyboardInterrupt:
         raise Interrupted(f"{len(writer.indices)} complete realizations kept in {out}; "
                           f"the same command with --resume makes the rest") from None
@@ -370,7 +393,7 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .analysis import AnalysisConfig, EnsembleMeasurement
-    from .io import atomic_output, read_packings
+    from .io import atomic_output, read_inventory, read_packings
     from .summary import paper_numbers
 
     try:
@@ -384,14 +407,14 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
     for flag, path, suffix in (("--json", args.json, ".json"), ("--csv", args.csv, ".csv")):
         if path:
             check_output(path, flag, force=args.force, suffixes=(suffix,))
+    count = sum(len(read_inventory(path)) for path in args.files)  # also checks every file's format
+    if count < 2:
+        raise CommandError(f"{count} realization(s) in {', '.join(map(str, args.files))}: errors need at least 2")
     m = EnsembleMeasurement(config)
     progress = Progress(len(args.files))
     for k, path in enumerate(args.files, 1):
         m.compute(read_packings(path))
         progress(k, f"{path}: {m.realizations} realizations so far")
-    if m.realizations < 2:
-        raise CommandError(f"{m.realizations} realization(s) in {', '.join(map(str, args.files))}: "
-                           "errors need at least 2")
     numbers = paper_numbers(m)
     print(f"{m.realizations} packings from {len(args.files)} file(s); bulk {config.bulk[0]:g} <= h < "
           f"{config.bulk[1]:g}; n_c rules: bulk {config.nc_rule_bulk}, bottom {config.nc_rule_bottom}")
@@ -416,6 +439,32 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
                 lines.append(f"{k},{'/'.join(map(str, idx))},{float(v[idx])!r},{float(e[idx])!r}")
         with atomic_output(args.csv) as tmp:
             tmp.write_text("\n".join(lines) + "\n")
+    return 0
+
+
+def _cmd_import(args: argparse.Namespace) -> int:
+    from .importers import ImportError_, import_csv, import_lammps, parse_map
+    from .io import write_packings
+
+    out = check_output(args.output, "output", force=args.force, suffixes=(".h5", ".hdf5"))
+    common = dict(floor=args.floor, gravity=args.gravity, length_unit=args.length_unit, force_unit=args.force_unit,
+                  tolerance=args.tolerance, allow_unbalanced=args.allow_unbalanced)
+    try:
+        if args.source == "lammps":
+            columns = parse_map(args.map or [], args.vertical)
+            packings, report = import_lammps(args.atoms, args.contacts, columns, vertical=args.vertical, **common)
+            source = {"source": "lammps", "atoms": [str(p) for p in args.atoms],
+                      "contacts": [str(p) for p in args.contacts], "columns": columns}
+        else:
+            packings, report = import_csv(args.particles, args.contacts, args.width, **common)
+            source = {"source": "csv", "particles": str(args.particles), "contacts": str(args.contacts)}
+    except ImportError_ as exc:
+        raise CommandError(str(exc)) from None
+    write_packings(out, packings, {**source, "length_unit": report.units.length, "force_unit": report.units.force,
+                                   "gravity": report.units.gravity})
+    for line in report.unbalanced:
+        print(f"warning: {line}", file=sys.stderr)
+    print(f"wrote {out}: {report.summary()}", file=sys.stderr)
     return 0
 
 
@@ -449,6 +498,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="overlap / d of a mean particle resting on the wall under its own weight")
     p.add_argument("--protocol", choices=PROTOCOLS, default=defaults.protocol,
                    help="md: damped MD until static (the paper's); fire: MD until settled, then FIRE")
+    p.add_argument("--engine", choices=("granstat", "lammps"), default="granstat",
+                   help="granstat's numba engine, or LAMMPS (lmp, Debian package lammps; damped MD, --protocol ignored)")
+    p.add_argument("--friction", type=_nonnegative, default=0.0,
+                   help="LAMMPS only: Coulomb friction coefficient mu of a history-dependent tangential force")
+    p.add_argument("--rolling-friction", type=_nonnegative, default=0.1,
+                   help="LAMMPS only, with --friction: rolling-resistance coefficient (without it discs never rest)")
     p.add_argument("--ensemble", default="amorphous", help="ensemble name (enters the seeds)")
     p.add_argument("--seeds", "--indices", dest="indices", type=parse_range, default=[0],
                    help="realization indices >= 0, e.g. 0-9 or 0,3,5-7")
@@ -506,6 +561,47 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_wall_forces)
 
     from .analysis import NC_RULES
+    from .importers import CSV_FORMAT_HELP, DEFAULT_TOLERANCE, default_lammps_columns
+
+    p = command("import", "convert packings from LAMMPS dumps or CSV tables into a granstat.packings file",
+                "Convert static packings from other sources into granstat's format and units\n"
+                "(docs/packing-format.md): lengths in mean diameters, forces in the weight of a mean\n"
+                "particle, both stated in the output; zero-force pairs are dropped as neighbours; the\n"
+                "sign convention of the pair forces is worked out; wall forces are derived from the\n"
+                "force balance where the data have none; every packing is checked for static balance.")
+    isub = p.add_subparsers(dest="source", required=True, metavar="SOURCE")
+    defaults_y = default_lammps_columns("y")
+    lp = isub.add_parser("lammps", formatter_class=_Formatter,
+                         help="LAMMPS text dumps: dump custom (atoms) + dump local (pairs)",
+                         description="LAMMPS text dumps: a dump custom of the atoms and a dump local of\n"
+                                     "compute property/local patom1 patom2 and compute pair/local fx fy fz\n"
+                                     "[p1 p2 p3]. Columns are found by the ITEM: header; each timestep\n"
+                                     "becomes a realization. Default columns (vertical y): "
+                                     + ", ".join(f"{k}={v}" for k, v in defaults_y.items() if v))
+    lp.add_argument("--atoms", nargs="+", required=True, metavar="DUMP", help="dump custom files of the atoms")
+    lp.add_argument("--contacts", nargs="+", required=True, metavar="DUMP", help="dump local files of the pairs")
+    lp.add_argument("--map", action="append", metavar="NAME=COLUMN",
+                    help="column of a quantity (id, x, z, radius, mass, wall_force; id1, id2, fx, fz, ftx, ftz); "
+                         "repeat for several")
+    lp.add_argument("--vertical", choices=("y", "z"), default="y", help="the vertical axis of the LAMMPS box")
+    cp = isub.add_parser("csv", formatter_class=_Formatter, help="particle and contact CSV tables",
+                         description=CSV_FORMAT_HELP)
+    cp.add_argument("--particles", required=True, help="particles CSV")
+    cp.add_argument("--contacts", required=True, help="contacts CSV")
+    cp.add_argument("--width", type=positive_float, required=True, help="period of the box in x (source units)")
+    for sp in (lp, cp):
+        sp.add_argument("--floor", type=_number, default=0.0, help="height of the floor (source units)")
+        sp.add_argument("--gravity", type=positive_float, default=1.0, help="g in the source's units")
+        sp.add_argument("--length-unit", type=positive_float, default=None,
+                        help="granstat's length unit in source units (default: the mean diameter)")
+        sp.add_argument("--force-unit", type=positive_float, default=None,
+                        help="granstat's force unit in source units (default: g times the mass of a mean particle)")
+        sp.add_argument("--tolerance", type=positive_float, default=DEFAULT_TOLERANCE,
+                        help="largest accepted force residual per particle (m g)")
+        sp.add_argument("--allow-unbalanced", action="store_true", help="import packings that are not static")
+        sp.add_argument("--force", **force)
+        sp.add_argument("-o", "--output", required=True, help="granstat.packings file (.h5)")
+        sp.set_defaults(func=_cmd_import)
 
     p = command("analyse", "the paper's numbers, with errors, for any granstat.packings files",
                 "Measure packing files as the workflow does (granstat.analysis.EnsembleMeasurement) and\n"

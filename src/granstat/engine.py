@@ -231,6 +231,9 @@ class Packing:
     wall_force: np.ndarray
     width: float
     attrs: dict = field(default_factory=dict)
+    wall_force_x: np.ndarray | None = None
+    """Horizontal (friction) force of the wall on ``wall_particles``; ``None``
+    for a frictionless floor, granstat's and the paper's."""
 
     @property
     def n(self) -> int:
@@ -667,6 +670,8 @@ def net_force_residual(packing: Packing) -> np.ndarray:
     np.add.at(f, i, packing.contact_force)
     np.add.at(f, j, -packing.contact_force)
     np.add.at(f[:, 1], packing.wall_particles, packing.wall_force)
+    if packing.wall_force_x is not None:
+        np.add.at(f[:, 0], packing.wall_particles, packing.wall_force_x)
     return np.hypot(f[:, 0], f[:, 1]) / (packing.mass * units.GRAVITY)
 
 

@@ -21,7 +21,8 @@ in granstat's (:mod:`granstat.units`, ``docs/packing-format.md``):
   data where neither reading makes (almost) every contact repulsive.
 * **Wall forces.** Taken from a column where the source has one; otherwise
   derived from the force balance: the particles overlapping the floor carry
-  the wall force that closes their vertical balance (it must come out >= 0).
+  the wall force that closes their vertical balance (it must come out >= 0),
+  and, on a frictional floor (``friction_floor=True``), the horizontal one.
 * **Static balance.** Every packing is checked (:func:`granstat.engine.net_force_residual`);
   an unbalanced one is refused (``allow_unbalanced=False``) with its worst
   residual named.  With derived wall forces the vertical balance of the wall
@@ -115,7 +116,8 @@ def assemble_packing(where: str, ids: np.ndarray, x: np.ndarray, z: np.ndarray, 
                      mass: np.ndarray, pair_ids: np.ndarray, pair_force: np.ndarray, width: float, u: Units,
                      *, x_origin: float = 0.0, floor: float = 0.0, wall_force: np.ndarray | None = None,
                      tolerance: float = DEFAULT_TOLERANCE, allow_unbalanced: bool = False,
-                     provenance: Mapping | None = None, report: ImportReport | None = None) -> Packing:
+                     provenance: Mapping | None = None, report: ImportReport | None = None,
+                     friction_floor: bool = False) -> Packing:
     """One static packing from source arrays (see the module docstring).
     ``pair_force[k]`` is the force between ``pair_ids[k]`` in either sign
     convention; ``where`` names the source in every error."""
@@ -185,17 +187,23 @@ def assemble_packing(where: str, ids: np.ndarray, x: np.ndarray, z: np.ndarray, 
             raise ImportError_(f"{where}: the pair ({ids_sorted[a]}, {ids_sorted[b]}) is listed twice")
     # wall
     if wall_force is not None:
+        if friction_floor:
+            raise ImportError_(f"{where}: a frictional floor needs the wall forces derived (no wall_force column)")
         wf_all = np.asarray(wall_force, float)[order] / F
         if np.any(wf_all < 0) or not np.all(np.isfinite(wf_all)):
             raise ImportError_(f"{where}: wall forces must be finite and >= 0")
         wall = np.flatnonzero(wf_all > 0).astype(np.int32)
         wall_f = wf_all[wall]
-    else:
-        fz = np.zeros(n)
-        np.add.at(fz, pairs[:, 0], cf[:, 1])
-        np.add.at(fz, pairs[:, 1], -cf[:, 1])
+    wall_fx = None
+    if wall_force is None:
+        fc = np.zeros((n, 2))
+        np.add.at(fc, pairs[:, 0], cf)
+        np.add.at(fc, pairs[:, 1], -cf)
+        fz = fc[:, 1]
         wall = np.flatnonzero(pos[:, 1] < rad).astype(np.int32)
         wall_f = weight[wall] - fz[wall]
+        if friction_floor:
+            wall_fx = -fc[wall, 0]
         if np.any(wall_f < -tolerance * weight[wall]):
             k = wall[np.argmin(wall_f / weight[wall])]
             raise ImportError_(f"{where}: particle {ids_sorted[k]} touches the floor but is pulled up "
@@ -206,7 +214,8 @@ def assemble_packing(where: str, ids: np.ndarray, x: np.ndarray, z: np.ndarray, 
     prov = {"engine": "import", **(dict(provenance) if provenance else {}), "import_length_unit": L,
             "import_force_unit": F, "import_gravity": u.gravity}
     pk = Packing(position=pos, radius=rad, mass=weight / units.GRAVITY, contact_pairs=pairs.astype(np.int32),
-                 contact_force=cf, wall_particles=wall, wall_force=wall_f, width=float(w), attrs=prov)
+                 contact_force=cf, wall_particles=wall, wall_force=wall_f, width=float(w), attrs=prov,
+                 wall_force_x=wall_fx)
     worst = float(net_force_residual(pk).max())
     if report is not None:
         report.packings += 1
@@ -341,8 +350,8 @@ def parse_map(items: Sequence[str], vertical: str = "y") -> dict[str, str]:
 def import_lammps(atom_files: Sequence[str], contact_files: Sequence[str], columns: Mapping[str, str],
                   *, vertical: str = "y", floor: float = 0.0, gravity: float = 1.0,
                   length_unit: float | None = None, force_unit: float | None = None,
-                  tolerance: float = DEFAULT_TOLERANCE, allow_unbalanced: bool = False
-                  ) -> tuple[list[tuple[int, Packing]], ImportReport]:
+                  tolerance: float = DEFAULT_TOLERANCE, allow_unbalanced: bool = False,
+                  friction_floor: bool = False) -> tuple[list[tuple[int, Packing]], ImportReport]:
     """Packings from LAMMPS text dumps: ``atom_files`` (``dump custom``) and
     ``contact_files`` (``dump local`` of the pair ids and forces), frame by
     frame: the k-th frame over all atom files goes with the k-th over all
@@ -391,7 +400,8 @@ def import_lammps(atom_files: Sequence[str], contact_files: Sequence[str], colum
                               np.column_stack([p.column(columns["id1"]), p.column(columns["id2"])]),
                               np.column_stack([fx, fz]), width, u, x_origin=float(a.box[lateral, 0]), floor=floor,
                               wall_force=wf, tolerance=tolerance, allow_unbalanced=allow_unbalanced,
-                              provenance={"source": str(a.path), "timestep": int(a.timestep)}, report=report)
+                              provenance={"source": str(a.path), "timestep": int(a.timestep)}, report=report,
+                              friction_floor=friction_floor)
         out.append((index, pk))
     return out, report
 

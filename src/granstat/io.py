@@ -22,7 +22,8 @@ Group ``/realizations/<5-digit index>/``
     * ``contact_force`` float64 (M, 2): force ON ``contact_pairs[:, 0]``
       BY ``contact_pairs[:, 1]`` (the second particle feels its negative)
     * ``wall_particles`` int32 (K,), ``wall_force`` float64 (K,): upward force
-      of the wall on them.
+      of the wall on them; optional ``wall_force_x`` float64 (K,): its
+      horizontal (friction) force, absent for a frictionless floor.
 
 Version 1 files (written by granstat 0.1, whose provenance attributes were
 all required) are read unchanged.
@@ -125,6 +126,8 @@ def _write_realization(root: h5py.Group, name: str, pk: Packing) -> None:
     g.create_dataset("contact_force", data=np.asarray(pk.contact_force, dtype=np.float64).reshape(-1, 2))
     g.create_dataset("wall_particles", data=np.asarray(pk.wall_particles, dtype=np.int32))
     g.create_dataset("wall_force", data=np.asarray(pk.wall_force, dtype=np.float64))
+    if pk.wall_force_x is not None:
+        g.create_dataset("wall_force_x", data=np.asarray(pk.wall_force_x, dtype=np.float64))
 
 
 def write_packings(path: str | os.PathLike, packings: Iterable[tuple[int, Packing]],
@@ -266,6 +269,9 @@ def check_packing(pk: Packing, where: str) -> None:
         raise FormatError(f"{where}: wall_particles must be distinct indices in [0, N)")
     if np.any(pk.wall_force < 0):
         raise FormatError(f"{where}: wall_force must be >= 0 (the wall only pushes)")
+    if pk.wall_force_x is not None and (pk.wall_force_x.shape != pk.wall_force.shape
+                                        or not np.all(np.isfinite(pk.wall_force_x))):
+        raise FormatError(f"{where}: wall_force_x must be finite, one per wall particle")
 
 
 def read_packings(path: str | os.PathLike) -> Iterator[tuple[int, Packing]]:
@@ -292,12 +298,13 @@ def read_packings(path: str | os.PathLike) -> Iterator[tuple[int, Packing]]:
             except (OSError, KeyError, RuntimeError) as exc:
                 raise FormatError(f"{where}: unreadable ({exc})") from None
             index = int(name)
+            wall_fx = g["wall_force_x"][()] if "wall_force_x" in g else None
             width = attrs.pop("width")
             try:
                 width = float(width)
             except (TypeError, ValueError):
                 raise FormatError(f"{where}: width is not a number ({width!r})") from None
-            pk = Packing(width=width, attrs=attrs, **data)
+            pk = Packing(width=width, attrs=attrs, wall_force_x=wall_fx, **data)
             check_packing(pk, where)
             yield index, pk
 

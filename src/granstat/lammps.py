@@ -29,7 +29,9 @@ state through :func:`granstat.importers.import_lammps`:
 
 The wall force is the Hertz force of each particle's overlap with the floor,
 computed from the final positions with the same law, so the imported
-packing's static balance is an independent check of LAMMPS' state.
+packing's static balance is an independent check of LAMMPS' state; on a
+frictional floor its horizontal (friction) part, which LAMMPS does not
+output, is the one that closes the horizontal balance of the wall particles.
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from . import units
-from .engine import Packing, PackingError, PackingParams, initial_gas
+from .engine import Packing, PackingError, PackingParams, initial_gas, net_force_residual
 
 INSTALL_HINT = "LAMMPS is not installed: `apt-get install lammps` (Debian/Ubuntu) provides `lmp`"
 
@@ -183,19 +185,25 @@ def make_packing_lammps(params: PackingParams, seed: int, *, label: str = "", fr
         steps, ke, fres = int(status[-1][2]), float(status[-1][3]), float(status[-1][4])
         cols = default_lammps_columns("y")
         try:
+            frictional = friction is not None and friction.mu > 0
             (_, imported), = import_lammps([str(work / "atoms.dump")], [str(work / "pairs.dump")], cols,
                                            vertical="y", length_unit=1.0, force_unit=1.0, gravity=1.0,
-                                           tolerance=max(10 * params.force_tol, 1e-3))[0]
+                                           tolerance=max(10 * params.force_tol, 1e-3), friction_floor=frictional)[0]
         except ImportError_ as exc:
             raise PackingError(f"{where}: the final state does not import: {exc}") from None
     z, r = imported.position[:, 1], imported.radius
-    wall = np.flatnonzero(z < r).astype(np.int32)
+    wall = imported.wall_particles
     wall_force = units.hertz_prefactor(params.e_star, r[wall]) * (r[wall] - z[wall]) ** 1.5
     attrs = dict(engine="lammps", seed=int(seed), r_min=params.r_min, r_max=params.r_max,
                  deformation=params.deformation, protocol="md", dt=params.dt, steps=steps,
                  kinetic_energy_per_particle=ke, max_force_residual=fres,
                  friction=float(friction.mu) if friction else 0.0,
                  rolling_friction=float(friction.rolling) if friction else 0.0)
-    return Packing(position=imported.position, radius=r, mass=imported.mass, contact_pairs=imported.contact_pairs,
-                   contact_force=imported.contact_force, wall_particles=wall, wall_force=wall_force,
-                   width=imported.width, attrs=attrs)
+    pk = Packing(position=imported.position, radius=r, mass=imported.mass, contact_pairs=imported.contact_pairs,
+                 contact_force=imported.contact_force, wall_particles=wall, wall_force=wall_force,
+                 width=imported.width, attrs=attrs, wall_force_x=imported.wall_force_x)
+    worst = float(net_force_residual(pk).max())
+    if worst > max(10 * params.force_tol, 1e-3):
+        raise PackingError(f"{where}: with the Hertz wall forces the final state is not static "
+                           f"(worst residual {worst:.3g} m g)")
+    return pk
