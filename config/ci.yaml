@@ -24,6 +24,12 @@ ensembles:
     protocol: fire
     nc_rule_bulk: angle
     nc_rule_bottom: angle
+# the crosscheck target (`snakemake crosscheck --configfile config/ci.yaml`, needs LAMMPS):
+# the same small damped-MD packings from granstat's engine and from LAMMPS
+  md_granstat: {engine: granstat, protocol: md, realizations: 4, n: 150, r_min: 0.4, r_max: 0.6, width: 8.0,
+                deformation: 1.0e-3, nc_rule_bulk: none, nc_rule_bottom: angle, skip_failed: true}
+  md_lammps: {engine: lammps, realizations: 4, n: 150, r_min: 0.4, r_max: 0.6, width: 8.0,
+              deformation: 1.0e-3, nc_rule_bulk: none, nc_rule_bottom: angle, skip_failed: true}
 
 engine: {}
 
@@ -43,3 +49,5 @@ figures:
   formats: [pdf, png]
   scatter_size: 500
   example_realization: 0
+
+crosscheck: {granstat: md_granstat, lammps: md_lammps}

@@ -97,3 +97,38 @@ def test_compare_runs_of_a_run_with_itself(ci_run, tmp_path, capsys):
     assert pd.read_csv(tmp_path / "z.csv")["identical"].all()
     assert main(["compare-runs", str(ci_run / "results"), str(tmp_path / "nowhere")]) == 2
     assert "nowhere: not a results directory" in capsys.readouterr().err
+
+
+def test_an_ensemble_of_files_under_any_name_plays_the_paper_role(ci_run, tmp_path):
+    """`files:` ensembles and the `paper` roles: the CI run's own amorphous packings, given
+    as files under another name, give the CI run's Table II byte for byte."""
+    wd = _copy_workflow(tmp_path)
+    cfg = yaml.safe_load(open(wd / "config/ci.yaml"))
+    cfg["ensembles"] = {"my_packings": {"files": str(ci_run / "results/packings/amorphous/*.h5"),
+                                        "nc_rule_bulk": "none", "nc_rule_bottom": "angle"},
+                        "crystalline": cfg["ensembles"]["crystalline"]}
+    cfg["paper"] = {"amorphous": "my_packings"}
+    cfg.pop("crosscheck", None)
+    (wd / "config/files.yaml").write_text(yaml.safe_dump(cfg))
+    shutil.copy(wd / "config/files.yaml", wd / "config/config.yaml")  # nothing else merged in
+    res = _snakemake(wd, "--cores", "2", "table2", "--configfile", "config/files.yaml")
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert not (wd / "results/packings").exists()  # nothing was packed
+    for name in ("table2_ncnb.csv", "table2_ncnb.tex"):
+        assert (wd / "results/tables" / name).read_bytes() == (ci_run / "results/tables" / name).read_bytes()
+
+
+@pytest.mark.skipif(shutil.which("lmp") is None, reason="LAMMPS not installed (apt-get install lammps; .ci/run does)")
+def test_crosscheck_runs_on_the_ci_config(tmp_path):
+    wd = _copy_workflow(tmp_path)
+    res = _snakemake(wd, "--cores", "2", "crosscheck", "--configfile", "config/ci.yaml")
+    assert res.returncode == 0, res.stderr[-3000:]
+    df = pd.read_csv(wd / "results/tables/crosscheck.csv")
+    values = df[df["statistic"] == "value"]
+    assert {"rho_bulk[2]", "table2_pct[2,2]", "coordination_bulk"} <= set(values["quantity"])
+    chi2 = df[df["statistic"].str.startswith("chi2")]
+    assert len(chi2) >= 4 and np.all(np.isfinite(chi2["chi2_per_dof"]))
+    times = df[df["quantity"].str.startswith("wall time")]
+    assert len(times) == 2 and times["packings"].min() >= 2
+    with h5py.File(next((wd / "results/packings/md_lammps").glob("*.h5"))) as f:
+        assert all(g.attrs["engine"] == "lammps" for g in f["realizations"].values())

@@ -180,8 +180,8 @@ def _clock(seconds: float) -> str:
 # --- commands ------------------------------------------------------------------------
 
 def _cmd_pack(args: argparse.Namespace) -> int:
-    from .engine import PackingError, PackingParams, make_packing
-    from .ensemble import packing_summary, realization_seed
+    from .engine import PackingError, PackingParams
+    from .ensemble import packing_maker, packing_summary, realization_seed
     from .io import PackingAppender
 
     try:
@@ -193,21 +193,15 @@ def _cmd_pack(args: argparse.Namespace) -> int:
         raise UsageError("--force and --resume exclude each other")
     out = check_output(args.output, "output", force=args.force, suffixes=(".h5", ".hdf5"), may_exist=args.resume)
     file_params = {"ensemble": args.ensemble, "base_seed": args.base_seed, **params.to_dict()}
+    if args.friction > 0 and args.engine != "lammps":
+        raise UsageError("--friction needs --engine lammps (granstat's engine is frictionless, as the paper)")
+    try:
+        make_packing = packing_maker(args.engine, args.friction, args.rolling_friction)
+    except (PackingError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
     if args.engine == "lammps":
-        from .lammps import Friction, find_lmp, make_packing_lammps
-
-        try:
-            lmp = find_lmp()
-            friction = Friction(args.friction, args.rolling_friction) if args.friction > 0 else None
-        except (PackingError, ValueError) as exc:
-            raise UsageError(str(exc)) from None
         file_params.update(engine="lammps", protocol="md", friction=args.friction,
                            rolling_friction=args.rolling_friction if args.friction > 0 else 0.0)
-
-        def make_packing(p, seed, label):  # noqa: F811 - the LAMMPS engine, same signature
-            return make_packing_lammps(p, seed, label=label, friction=friction, lmp=lmp)
-    elif args.friction > 0:
-        raise UsageError("--friction needs --engine lammps (granstat's engine is frictionless, as the paper)")
     writer = PackingAppender(out, file_params, resume=args.resume, ignore=("max_steps",))
     todo = [i for i in args.indices if i not in set(writer.indices)]
     if args.resume:
@@ -228,8 +222,7 @@ def _cmd_pack(args: argparse.Namespace) -> int:
                 continue
             writer.append(index, pk)
             done += 1
-            summary = packing_summary(pk) if args.engine == "granstat" else f"{pk.attrs['steps']} steps (LAMMPS)"
-            progress(k, f"{label}: {summary}, {time.perf_counter() - t0:.1f} s")
+            progress(k, f"{label}: {packing_summary(pk)}, {time.perf_counter() - t0:.1f} s")
     except KeyboardInterrupt:
         raise Interrupted(f"{len(writer.indices)} complete realizations kept in {out}; "
                           f"the same command with --resume makes the rest") from None

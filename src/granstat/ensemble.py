@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterator, Sequence
 
 import numpy as np
 
-from .engine import Packing, PackingParams, make_packing
+from .engine import Packing, PackingError, PackingParams, make_packing
 
 
 def realization_seed(ensemble: str, index: int, base_seed: int = 0) -> int:
@@ -26,22 +26,57 @@ def realization_seed(ensemble: str, index: int, base_seed: int = 0) -> int:
     return int(ss.generate_state(1, dtype=np.uint64)[0])
 
 
+ENGINES = ("granstat", "lammps")
+"""Packing engines: granstat's numba engine (:func:`granstat.engine.make_packing`) and LAMMPS
+(:func:`granstat.lammps.make_packing_lammps`)."""
+
+
+def packing_maker(engine: str = "granstat", friction: float = 0.0,
+                  rolling_friction: float = 0.1) -> Callable[..., Packing]:
+    """``make(params, seed, label=...)`` of one engine; friction (LAMMPS only) as in
+    :class:`granstat.lammps.Friction`."""
+    if engine == "granstat":
+        if friction:
+            raise ValueError("friction needs engine 'lammps' (granstat's engine is frictionless, as the paper)")
+        return make_packing
+    if engine == "lammps":
+        from .lammps import Friction, find_lmp, make_packing_lammps
+
+        lmp = find_lmp()
+        fr = Friction(friction, rolling_friction) if friction else None
+        return lambda params, seed, label="": make_packing_lammps(params, seed, label=label, friction=fr, lmp=lmp)
+    raise ValueError(f"unknown engine {engine!r}; choose one of {ENGINES}")
+
+
 def pack_realizations(params: PackingParams, ensemble: str, indices: Sequence[int], base_seed: int = 0,
-                      progress: Callable[[str], None] | None = None) -> Iterator[tuple[int, Packing]]:
-    """Generate the packings ``indices`` of ``ensemble``, one at a time."""
+                      progress: Callable[[str], None] | None = None,
+                      make: Callable[..., Packing] = make_packing,
+                      skip_failed: bool = False) -> Iterator[tuple[int, Packing]]:
+    """Generate the packings ``indices`` of ``ensemble``, one at a time, with the
+    engine ``make`` (:func:`packing_maker`).  A packing that misses the static
+    criterion raises :class:`~granstat.engine.PackingError`, or, with
+    ``skip_failed``, is reported through ``progress`` and left out."""
     for index in indices:
         seed = realization_seed(ensemble, index, base_seed)
         t0 = time.perf_counter()
-        pk = make_packing(params, seed, label=f"{ensemble}/{index:05d}")
+        try:
+            pk = make(params, seed, label=f"{ensemble}/{index:05d}")
+        except PackingError as exc:
+            if not skip_failed:
+                raise
+            if progress is not None:
+                progress(f"{ensemble}/{index:05d}: SKIPPED, {exc}")
+            continue
         if progress is not None:
             progress(f"{ensemble}/{index:05d}: {packing_summary(pk)}, {time.perf_counter() - t0:.2f} s")
         yield index, pk
 
 
 def packing_summary(pk: Packing) -> str:
-    """One line on how a packing from :func:`granstat.engine.make_packing` came to rest."""
+    """One line on how a packing came to rest (either engine)."""
     a = pk.attrs
-    return (f"{a['steps']} steps ({a['fire_steps']} FIRE), KE/N {a['kinetic_energy_per_particle']:.2e}, "
+    fire = f" ({a['fire_steps']} FIRE)" if a.get("fire_steps") else ""
+    return (f"{a.get('engine', 'granstat')}: {a['steps']} steps{fire}, KE/N {a['kinetic_energy_per_particle']:.2e}, "
             f"residual {a['max_force_residual']:.2e}, {len(pk.contact_pairs)} contacts")
 
 

@@ -444,3 +444,34 @@ def markdown_table(df: pd.DataFrame, digits: int = 4) -> str:
     lines = ["| " + " | ".join(map(str, df.columns)) + " |", "|" + "---|" * len(df.columns)]
     lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in df.itertuples(index=False)]
     return "\n".join(lines) + "\n"
+
+
+def crosscheck(a: EnsembleMeasurement, b: EnsembleMeasurement, seconds_per_packing: dict[str, np.ndarray],
+               names: tuple[str, str] = ("granstat", "lammps")) -> pd.DataFrame:
+    """The same physics through two engines, number by number: every number of
+    :func:`granstat.summary.paper_numbers` of both ensembles with
+    ``z = (b - a) / sqrt(err_a^2 + err_b^2)``; the chi2/dof of P(f), P'(f_z) and
+    P(w) bulk and bottom (:func:`compare_measurements`); and the wall time per
+    packing of each engine (``seconds_per_packing[name]``: one value per job)."""
+    na, nb = names
+    pa, pb = summary.paper_numbers(a), summary.paper_numbers(b)
+    rows = []
+    for key, (va, ea) in pa.items():
+        vb, eb = pb[key]
+        for idx in np.ndindex(va.shape):
+            err = float(np.hypot(ea[idx], eb[idx]))
+            diff = float(vb[idx] - va[idx])
+            rows.append({"quantity": key + ("[" + ",".join(map(str, idx)) + "]" if idx else ""), "statistic": "value",
+                         na: float(va[idx]), f"{na}_err": float(ea[idx]), nb: float(vb[idx]), f"{nb}_err": float(eb[idx]),
+                         "z": diff / err if err > 0 else (0.0 if diff == 0 else np.nan)})
+    for r in compare_measurements(a, b).itertuples():
+        if r.statistic == "chi2/dof":
+            rows.append({"quantity": r.quantity, "statistic": f"chi2/dof ({r.dof} bins)", "z": np.nan,
+                         na: np.nan, nb: np.nan, "chi2_per_dof": float(r.value)})
+    for name, m in ((na, a), (nb, b)):
+        t = np.asarray(seconds_per_packing.get(name, []), float)
+        rows.append({"quantity": f"wall time per packing, {name} (s)", "statistic": "mean over jobs",
+                     name: float(t.mean()) if t.size else np.nan,
+                     f"{name}_err": float(t.std(ddof=1) / np.sqrt(t.size)) if t.size > 1 else np.nan,
+                     "z": np.nan, "packings": m.realizations})
+    return pd.DataFrame(rows)

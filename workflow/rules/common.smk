@@ -1,4 +1,5 @@
 # Helpers shared by all rule files -- config validation, batches, parameters.
+import glob
 import math
 
 import granstat
@@ -8,37 +9,82 @@ from snakemake.utils import validate
 validate(config, schema="../schemas/config.schema.yaml", set_default=False)
 
 
+ENSEMBLE_KEYS = ("n", "r_min", "r_max", "width", "deformation", "protocol")
+GENERATED_KEYS = ("realizations", "n", "r_min", "r_max", "width", "deformation")
+PAPER_ROLES = ("amorphous", "crystalline")
+
+
+def ensemble_source(ensemble, cfg=None):
+    """'granstat' or 'lammps' (packings made by the workflow), or 'files' (given packing files)."""
+    ens = (cfg or config)["ensembles"][ensemble]
+    return "files" if "files" in ens else ens.get("engine", "granstat")
+
+
+def roles(cfg=None):
+    """The ensemble that plays each of the paper's roles (amorphous, crystalline) in its figures and tables."""
+    cfg = cfg or config
+    return {role: cfg.get("paper", {}).get(role, role) for role in PAPER_ROLES}
+
+
 def _check_config(cfg):
     """Cross-key checks the JSON schema cannot express; each names the key."""
     from granstat.analysis import AnalysisConfig
     from granstat.engine import PackingParams
 
+    for role, name in roles(cfg).items():
+        if name not in cfg["ensembles"]:
+            key = f"paper.{role}" if role in cfg.get("paper", {}) else f"ensembles.{role}"
+            raise ValueError(f"config key '{key}': no ensemble {name!r} (the paper's {role} figures need one)")
     for name, ens in cfg["ensembles"].items():
-        if ens["r_min"] > ens["r_max"]:
-            raise ValueError(
-                f"config key 'ensembles.{name}.r_min' ({ens['r_min']}) exceeds 'ensembles.{name}.r_max' ({ens['r_max']})"
-            )
+        source = ensemble_source(name, cfg)
+        if source == "files":
+            extra = sorted(set(ens) - {"files", "nc_rule_bulk", "nc_rule_bottom"})
+            if extra:
+                raise ValueError(f"config key 'ensembles.{name}.{extra[0]}': an ensemble of files takes only "
+                                 "'files' and the n_c rules")
+            if not glob.glob(ens["files"]):
+                raise ValueError(f"config key 'ensembles.{name}.files': no file matches {ens['files']!r}")
+            continue
+        missing = [k for k in GENERATED_KEYS if k not in ens] + ([] if source == "lammps" or "protocol" in ens
+                                                                   else ["protocol"])
+        if missing:
+            raise ValueError(f"config key 'ensembles.{name}.{missing[0]}' is required for engine {source!r}")
+        if source == "granstat" and ens.get("friction", 0):
+            raise ValueError(f"config key 'ensembles.{name}.friction': needs 'engine: lammps'")
         try:
             PackingParams(**packing_params(name, cfg))
         except ValueError as exc:
             raise ValueError(f"config 'ensembles.{name}' / 'engine': {exc}") from None
+    for name in cfg["ensembles"]:
         try:
             AnalysisConfig.from_dict(analysis_config(name, cfg))
         except ValueError as exc:
             raise ValueError(f"config 'analysis': {exc}") from None
-    lo, hi = cfg["analysis"]["bulk"]
-    if not lo < hi:
-        raise ValueError(f"config key 'analysis.bulk': lower bound {lo} must be below upper bound {hi}")
-
-
-ENSEMBLE_KEYS = ("n", "r_min", "r_max", "width", "deformation", "protocol")
+    cc = cfg.get("crosscheck")
+    if cc:
+        for key in ("granstat", "lammps"):
+            if cc[key] not in cfg["ensembles"]:
+                raise ValueError(f"config key 'crosscheck.{key}': no ensemble {cc[key]!r}")
+            if ensemble_source(cc[key], cfg) != key:
+                raise ValueError(f"config key 'crosscheck.{key}': ensemble {cc[key]!r} is not made by {key}")
 
 
 def packing_params(ensemble, cfg=None):
-    """Keyword arguments of granstat.engine.PackingParams for one ensemble."""
+    """Keyword arguments of granstat.engine.PackingParams for one generated ensemble
+    (LAMMPS runs the paper's damped MD: protocol 'md')."""
     cfg = cfg or config
     ens = cfg["ensembles"][ensemble]
-    return {**{k: ens[k] for k in ENSEMBLE_KEYS}, **cfg["engine"]}
+    out = {k: ens[k] for k in ENSEMBLE_KEYS if k in ens}
+    if ensemble_source(ensemble, cfg) == "lammps":
+        out["protocol"] = "md"
+    return {**out, **cfg["engine"]}
+
+
+def engine_options(ensemble):
+    """Engine and friction of a generated ensemble, for granstat.ensemble.packing_maker."""
+    ens = config["ensembles"][ensemble]
+    return {"engine": ensemble_source(ensemble), "friction": ens.get("friction", 0.0),
+            "rolling_friction": ens.get("rolling_friction", 0.1)}
 
 
 def analysis_config(ensemble, cfg=None):
@@ -51,8 +97,26 @@ def analysis_config(ensemble, cfg=None):
             "nc_rule_bulk": ens["nc_rule_bulk"], "nc_rule_bottom": ens["nc_rule_bottom"]}
 
 
+def ensemble_files(ensemble):
+    """The packing files of an ensemble of files, sorted (one batch each)."""
+    return sorted(glob.glob(config["ensembles"][ensemble]["files"]))
+
+
 def n_batches(ensemble):
+    if ensemble_source(ensemble) == "files":
+        return len(ensemble_files(ensemble))
     return math.ceil(config["ensembles"][ensemble]["realizations"] / config["batch_size"])
+
+
+def packing_file(ensemble, batch):
+    """The packing file of one batch: made by the pack rule, or given (an ensemble of files)."""
+    if ensemble_source(ensemble) == "files":
+        return ensemble_files(ensemble)[int(batch)]
+    return f"results/packings/{ensemble}/batch{batch}.h5"
+
+
+def measurement(ensemble):
+    return f"results/measure/{ensemble}.h5"
 
 
 def batch_ids(ensemble):
@@ -94,4 +158,11 @@ def qmodel_params(run):
 
 
 def example_packing(ensemble):
-    return f"results/packings/{ensemble}/batch{batch_of(ensemble, config['figures']['example_realization'])}.h5"
+    if ensemble_source(ensemble) == "files":
+        return ensemble_files(ensemble)[0]
+    return packing_file(ensemble, batch_of(ensemble, config["figures"]["example_realization"]))
+
+
+def pack_benchmarks(ensemble):
+    """Wall times of the pack jobs of a generated ensemble (snakemake's benchmark files)."""
+    return expand("results/benchmarks/pack/{ensemble}/batch{batch}.tsv", ensemble=ensemble, batch=batch_ids(ensemble))

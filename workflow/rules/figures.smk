@@ -1,17 +1,19 @@
 # Every figure of the paper as a named rule: `snakemake --cores 2 figNN`.
 
-MEAS = {e: f"results/measure/{e}.h5" for e in ["amorphous", "crystalline"]}
+# the ensembles that play the paper's roles (config key `paper`, default: the ensembles of those names)
+MEAS = {role: measurement(name) for role, name in roles().items()}
+EXAMPLE = {role: example_packing(name) for role, name in roles().items()}
 
 
 FIGURES = {
-    "fig01": ("fig01_packing", {"packing": example_packing("amorphous")}),
-    "fig02": ("fig02_pf_bulk_bottom", {"amorphous": MEAS["amorphous"], "packing": example_packing("amorphous")}),
+    "fig01": ("fig01_packing", {"packing": EXAMPLE["amorphous"]}),
+    "fig02": ("fig02_pf_bulk_bottom", {"amorphous": MEAS["amorphous"], "packing": EXAMPLE["amorphous"]}),
     "fig03": ("fig03_f_phi_scatter", {"amorphous": MEAS["amorphous"]}),
     "fig04": ("fig04_pfz", {"amorphous": MEAS["amorphous"]}),
     "fig05": ("fig05_pw_decomposition", {"amorphous": MEAS["amorphous"]}),
     "fig06": ("fig06_p1_p2", {"amorphous": MEAS["amorphous"]}),
     "fig07": ("fig07_crystal", {"crystalline": MEAS["crystalline"], "amorphous": MEAS["amorphous"],
-                                "packing": example_packing("crystalline")}),
+                                "packing": EXAMPLE["crystalline"]}),
     "fig08": ("fig08_sorted_angles", {"amorphous": MEAS["amorphous"]}),
     "fig09": ("fig09_pncnb", {"amorphous": MEAS["amorphous"]}),
     "fig10": ("fig10_qmodel_connectivity", {"fig10": "results/qmodel/fig10.h5"}),

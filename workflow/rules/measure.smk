@@ -3,7 +3,7 @@
 
 rule measure:
     input:
-        "results/packings/{ensemble}/batch{batch}.h5",
+        lambda w: packing_file(w.ensemble, w.batch),
     output:
         "results/measure/{ensemble}/batch{batch}.h5",
     params:

@@ -85,3 +85,33 @@ rule analysis_tables:
         CONDA_ENV
     script:
         "../scripts/tables.py"
+
+
+CROSSCHECK = ["results/tables/crosscheck.csv", "results/tables/crosscheck.md"]
+
+
+if "crosscheck" in config:
+
+    rule crosscheck:
+        """The same physics through granstat's engine and LAMMPS (config key `crosscheck`)."""
+        input:
+            granstat=lambda w: measurement(config["crosscheck"]["granstat"]),
+            lammps=lambda w: measurement(config["crosscheck"]["lammps"]),
+            granstat_times=lambda w: pack_benchmarks(config["crosscheck"]["granstat"]),
+            lammps_times=lambda w: pack_benchmarks(config["crosscheck"]["lammps"]),
+            granstat_packings=lambda w: [packing_file(config["crosscheck"]["granstat"], b)
+                                         for b in batch_ids(config["crosscheck"]["granstat"])],
+            lammps_packings=lambda w: [packing_file(config["crosscheck"]["lammps"], b)
+                                       for b in batch_ids(config["crosscheck"]["lammps"])],
+        output:
+            report(CROSSCHECK[0], caption="../report/crosscheck.rst", category="Tables"),
+            CROSSCHECK[1],
+        params:
+            table="crosscheck",
+        log:
+            "results/logs/tables/crosscheck.log",
+        localrule: True
+        conda:
+            CONDA_ENV
+        script:
+            "../scripts/tables.py"

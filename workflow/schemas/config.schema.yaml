@@ -1,9 +1,10 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 title: granstat workflow configuration
 description: >
-  Every key is required (no schema defaults are relied on, so cluster jobs see
-  exactly what the config says). Units: lengths in mean diameters, forces in
-  mean-particle weights, heights from the bottom wall.
+  The keys listed under 'required' must be given (no schema defaults are relied on, so
+  cluster jobs see exactly what the config says); the optional ones are marked so and
+  their defaults documented in config/README.md. Units: lengths in mean diameters,
+  forces in mean-particle weights, heights from the bottom wall.
 type: object
 additionalProperties: false
 required: [base_seed, batch_size, ensembles, engine, analysis, qmodel, figures]
@@ -18,13 +19,26 @@ properties:
     description: realizations per pack job; does not change any packing
   ensembles:
     type: object
-    description: the packing ensembles; both 'amorphous' and 'crystalline' are needed for every figure
-    minProperties: 1
-    required: [amorphous, crystalline]
+    description: >
+      the packing ensembles, under any names; the ensembles that play the paper's
+      amorphous and crystalline roles are named by 'paper' (default: the ensembles
+      called amorphous and crystalline)
+    additionalProperties: {$ref: "#/$defs/ensemble"}
+  paper:
+    type: object
+    description: optional; which ensemble plays each of the paper's roles in its figures and tables
     additionalProperties: false
     properties:
-      amorphous: {$ref: "#/$defs/ensemble"}
-      crystalline: {$ref: "#/$defs/ensemble"}
+      amorphous: {type: string, description: "the amorphous packings (Secs. II-V); default 'amorphous'"}
+      crystalline: {type: string, description: "the crystalline packings (Sec. IV-A); default 'crystalline'"}
+  crosscheck:
+    type: object
+    description: optional; the two ensembles of the same physics compared by the crosscheck target
+    additionalProperties: false
+    required: [granstat, lammps]
+    properties:
+      granstat: {type: string, description: an ensemble made by granstat's engine}
+      lammps: {type: string, description: an ensemble made by LAMMPS}
   engine:
     type: object
     description: overrides of granstat.engine.PackingParams for every ensemble
@@ -80,18 +94,26 @@ properties:
 $defs:
   ensemble:
     type: object
+    description: >
+      generated ('engine' granstat or lammps: realizations, n, r_min, r_max, width,
+      deformation, and protocol for granstat) or given ('files'); the n_c rules always
     additionalProperties: false
-    required: [realizations, n, r_min, r_max, width, deformation, protocol, nc_rule_bulk, nc_rule_bottom]
+    required: [nc_rule_bulk, nc_rule_bottom]
     properties:
-      realizations: {type: integer, minimum: 1}
-      n: {type: integer, minimum: 1}
-      r_min: {type: number, exclusiveMinimum: 0}
-      r_max: {type: number, exclusiveMinimum: 0}
-      width: {type: number, exclusiveMinimum: 0}
-      deformation: {type: number, exclusiveMinimum: 0, maximum: 0.05}
-      protocol: {enum: [md, fire]}
-      nc_rule_bulk: {enum: [none, angle, topological]}
-      nc_rule_bottom: {enum: [none, angle, topological]}
+      engine: {enum: [granstat, lammps], description: "optional; who makes the packings; default granstat"}
+      files: {type: string, description: "a glob of granstat.packings files (instead of an engine)"}
+      realizations: {type: integer, minimum: 1, description: number of packings}
+      n: {type: integer, minimum: 1, description: particles per packing}
+      r_min: {type: number, exclusiveMinimum: 0, description: "smallest radius (d); radii uniform in [r_min, r_max]"}
+      r_max: {type: number, exclusiveMinimum: 0, description: "largest radius (d)"}
+      width: {type: number, exclusiveMinimum: 0, description: "period of the box in x (d)"}
+      deformation: {type: number, exclusiveMinimum: 0, maximum: 0.05, description: "overlap / d of a mean particle on the wall under its own weight"}
+      protocol: {enum: [md, fire], description: "granstat engine: md (damped MD until static, the paper's) or fire; LAMMPS always runs md"}
+      friction: {type: number, minimum: 0, description: "optional, engine lammps: tangential Coulomb coefficient; default 0"}
+      rolling_friction: {type: number, minimum: 0, description: "optional, engine lammps with friction: rolling resistance; default 0.1"}
+      skip_failed: {type: boolean, description: "optional; leave out (and log) packings that miss the static criterion instead of stopping; default false"}
+      nc_rule_bulk: {enum: [none, angle, topological], description: which contacts count in n_c in the bulk}
+      nc_rule_bottom: {enum: [none, angle, topological], description: which contacts count in n_c at the bottom}
   qmodel_run:
     type: object
     additionalProperties: false

@@ -48,4 +48,16 @@ with rule_log(snakemake) as log:
         ms = {k: EnsembleMeasurement.load(inp[k]) for k in ("amorphous", "crystalline")}
         write(out[0], reproduction.rule_sensitivity(ms).to_csv(index=False))
         write(out[1], reproduction.tail_rates(ms).to_csv(index=False))
+    elif table == "crosscheck":
+        import numpy as np
+
+        ms = {k: EnsembleMeasurement.load(inp[k]) for k in ("granstat", "lammps")}
+        from granstat.io import read_inventory
+
+        # wall time per static packing of each job (time spent on skipped packings included)
+        seconds = {k: np.array([pd.read_csv(t, sep="\t")["s"].iloc[0] / max(len(read_inventory(p)), 1)
+                                for t, p in zip(inp[f"{k}_times"], inp[f"{k}_packings"])]) for k in ms}
+        df = reproduction.crosscheck(ms["granstat"], ms["lammps"], seconds)
+        write(out[0], df.to_csv(index=False))
+        write(out[1], "# granstat's engine against LAMMPS, the same physics\n\n" + reproduction.markdown_table(df))
     print(f"{table}: wrote {', '.join(out)}", file=log)
