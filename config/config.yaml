@@ -1,6 +1,6 @@
 # granstat: the paper-scale reproduction of Snoeijer et al., PRE 70, 011301 (2004).
 # Units: lengths in mean diameters, forces in mean-particle weights, heights from the wall.
-# Every key is documented in workflow/schemas/config.schema.yaml and the README.
+# Every key is documented in config/README.md (and validated by workflow/schemas/config.schema.yaml).
 
 base_seed: 20040701          # seeds derive from (base_seed, ensemble name, realization index)
 batch_size: 50               # realizations per `pack` job (does not change any packing)

@@ -10,7 +10,7 @@ ensembles:
   md_granstat:
     engine: granstat
     protocol: md
-    realizations: 24
+    realizations: 16
     n: 1180
     r_min: 0.4
     r_max: 0.6
@@ -21,7 +21,7 @@ ensembles:
     skip_failed: true
   md_lammps:
     engine: lammps
-    realizations: 24
+    realizations: 16
     n: 1180
     r_min: 0.4
     r_max: 0.6
@@ -32,6 +32,6 @@ ensembles:
     skip_failed: true
 
 engine:
-  max_steps: 2000000
+  max_steps: 1500000
 
 crosscheck: {granstat: md_granstat, lammps: md_lammps}

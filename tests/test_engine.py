@@ -150,3 +150,21 @@ def test_blow_up_raises_instead_of_returning():
 def test_bad_parameters_name_the_key(kwargs, key):
     with pytest.raises(ValueError, match=f"'{key}'"):
         PackingParams(**kwargs)
+
+
+def test_a_packing_resumed_across_neighbour_list_overflows_equals_an_uninterrupted_one(small_params):
+    """Buffers of 50 pairs overflow four times (50 -> 800); each overflow returns mid-step and the
+    kernel finishes that step when called again, so the packing is the same to the last bit."""
+    from granstat.engine import make_packing
+
+    a = make_packing(small_params, 3)
+    b = make_packing(small_params, 3, neighbor_capacity=50)
+    assert a.attrs["steps"] == b.attrs["steps"]
+    for key in ("position", "contact_pairs", "contact_force", "wall_particles", "wall_force"):
+        np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
+
+
+def test_status_codes_are_named():
+    from granstat.engine import Status
+
+    assert Status(0) is Status.STATIC and Status.NB_OVERFLOW == 4

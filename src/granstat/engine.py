@@ -63,6 +63,7 @@ Design
 from __future__ import annotations
 
 import dataclasses
+import enum
 import math
 from dataclasses import dataclass, field
 
@@ -73,8 +74,23 @@ from . import units
 
 PROTOCOLS = ("md", "fire")
 
-# Kernel status codes.
-_STATIC, _STEP_CAP, _NAN, _LEFT_BOX, _NB_OVERFLOW = 0, 1, 2, 3, 4
+class Status(enum.IntEnum):
+    """Exit codes of the stepping kernel :func:`_run_kernel`."""
+
+    STATIC = 0
+    """The static criterion held at ``hold_checks`` consecutive checks."""
+    STEP_CAP = 1
+    """``max_steps`` reached first."""
+    NAN = 2
+    """Blew up: NaN in the state."""
+    LEFT_BOX = 3
+    """Blew up: a particle fell through the floor or flew above the ceiling."""
+    NB_OVERFLOW = 4
+    """The Verlet list outgrew its buffers; called again with larger ones, the kernel resumes exactly."""
+
+
+# the kernel's compile-time constants
+_STATIC, _STEP_CAP, _NAN, _LEFT_BOX, _NB_OVERFLOW = (int(v) for v in Status)
 # Phases: MD deposition, FIRE relaxation.
 _PHASE_MD, _PHASE_FIRE = 0, 1
 
@@ -413,9 +429,13 @@ def _run_kernel(x, z, vx, vz, r, m, kn_wall, e_star, width, skin, a_damp, dt_md,
                 z_ceiling, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, fstate, istate, fire_par):
     """Advance the packing until static, the step cap, or a blow-up.
 
-    Resumable: the integrator state lives in ``fstate`` = [dt, alpha, ke, res]
-    and ``istate`` = [steps, phase, hold, n_positive, rebuilds, fire_start].
-    Returns a status code.
+    The integrator state lives in ``fstate`` = [dt, alpha, ke, res] and
+    ``istate`` = [steps, phase, hold, n_positive, rebuilds, fire_start,
+    mid_step].  Returns a :class:`Status` code.  A neighbour-list overflow
+    returns after the drift of a step with ``mid_step = 1`` and every other
+    piece of state saved; called again with larger neighbour buffers, the
+    kernel rebuilds the list and finishes that step, so an overflow changes
+    nothing (tested).
     """
     n = x.shape[0]
     fx = np.zeros(n)
@@ -431,33 +451,43 @@ def _run_kernel(x, z, vx, vz, r, m, kn_wall, e_star, width, skin, a_damp, dt_md,
     if _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, e_star, x_ref, z_ref) < 0:
         return _NB_OVERFLOW
     istate[4] += 1
-    _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, a_damp, fx, fz)
+    mid_step = istate[6] == 1
+    istate[6] = 0
+    if not mid_step:
+        _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn,
+                a_damp if istate[1] == _PHASE_MD else 0.0, fx, fz)
     dt = fstate[0]
     alpha = fstate[1]
     while istate[0] < max_steps:
-        # --- velocity Verlet: half kick, drift ---
-        need = False
-        for i in range(n):
-            vx[i] += 0.5 * dt * fx[i] * inv_m[i]
-            vz[i] += 0.5 * dt * fz[i] * inv_m[i]
-            x[i] += dt * vx[i]
-            z[i] += dt * vz[i]
-            ddx = x[i] - x_ref[i]
-            ddz = z[i] - z_ref[i]
-            if ddx * ddx + ddz * ddz > half_skin2:
-                need = True
-        if need:
+        if mid_step:  # resuming after an overflow: the half kick and drift of this step are done
+            mid_step = False
+        else:
+            # --- velocity Verlet: half kick, drift ---
+            need = False
             for i in range(n):
-                if not (z[i] == z[i]) or not (x[i] == x[i]):
+                vx[i] += 0.5 * dt * fx[i] * inv_m[i]
+                vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+                x[i] += dt * vx[i]
+                z[i] += dt * vz[i]
+                ddx = x[i] - x_ref[i]
+                ddz = z[i] - z_ref[i]
+                if ddx * ddx + ddz * ddz > half_skin2:
+                    need = True
+            if need:
+                for i in range(n):
+                    if not (z[i] == z[i]) or not (x[i] == x[i]):
+                        fstate[0] = dt
+                        return _NAN
+                    if z[i] < -r[i] or z[i] > z_ceiling:
+                        fstate[0] = dt
+                        return _LEFT_BOX
+                if _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, e_star,
+                                    x_ref, z_ref) < 0:
                     fstate[0] = dt
-                    return _NAN
-                if z[i] < -r[i] or z[i] > z_ceiling:
-                    fstate[0] = dt
-                    return _LEFT_BOX
-            if _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, e_star, x_ref, z_ref) < 0:
-                fstate[0] = dt
-                return _NB_OVERFLOW
-            istate[4] += 1
+                    fstate[1] = alpha
+                    istate[6] = 1
+                    return _NB_OVERFLOW
+                istate[4] += 1
         # FIRE minimises the conservative energy: no viscous term in that phase
         a_eff = a_damp if istate[1] == _PHASE_MD else 0.0
         _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, a_eff, fx, fz)
@@ -605,26 +635,28 @@ def initial_gas(params: PackingParams, rng: np.random.Generator) -> tuple[np.nda
 
 
 _STATUS_TEXT = {
-    _STEP_CAP: "did not reach the static criterion within max_steps",
-    _NAN: "blew up (NaN in the state)",
-    _LEFT_BOX: "blew up (a particle left the box)",
+    Status.STEP_CAP: "did not reach the static criterion within max_steps",
+    Status.NAN: "blew up (NaN in the state)",
+    Status.LEFT_BOX: "blew up (a particle left the box)",
 }
 
 
-def make_packing(params: PackingParams, seed: int, *, label: str = "") -> Packing:
+def make_packing(params: PackingParams, seed: int, *, label: str = "", neighbor_capacity: int | None = None) -> Packing:
     """Generate one static packing from a seeded dilute gas (Sec. II-A).
 
     Raises :class:`PackingError` (naming ``label``, the seed and the residual)
-    if the static criterion is not reached.
+    if the static criterion is not reached.  ``neighbor_capacity`` is the
+    initial size of the Verlet-list buffers (default ``16 N``); they double
+    whenever the list overflows, which does not change the packing.
     """
     rng = np.random.default_rng(seed)
     pos, vel, radius = initial_gas(params, rng)
     x, z, vx, vz, radius, mass, kn_wall = _state_arrays(pos, vel, radius, params)
     e_star = params.e_star
     n = params.n
-    cap = 16 * n
+    cap = 16 * n if neighbor_capacity is None else max(int(neighbor_capacity), 1)
     fstate = np.array([params.dt, params.fire_alpha0, np.inf, np.inf])
-    istate = np.zeros(6, dtype=np.int64)
+    istate = np.zeros(7, dtype=np.int64)
     fire_par = np.array([params.fire_alpha0, params.fire_f_inc, params.fire_f_dec, params.fire_f_alpha,
                          float(params.fire_n_min), params.fire_dt_min_fraction * params.dt])
     z_ceiling = 2.0 * params.gas_height + 50.0
@@ -635,12 +667,13 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "") -> Packin
                              params.settle_ke, params.ke_tol, params.force_tol, params.hold_checks,
                              params.check_every, params.max_steps, z_ceiling, nb_start, nb_j, nb_shift,
                              nb_sumr, nb_kn, fstate, istate, fire_par)
-        if status != _NB_OVERFLOW:
+        status = Status(status)
+        if status != Status.NB_OVERFLOW:
             break
         cap *= 2
     steps = int(istate[0])
     ke, res = float(fstate[2]), float(fstate[3])
-    if status != _STATIC:
+    if status != Status.STATIC:
         where = f"{label} " if label else ""
         raise PackingError(
             f"packing {where}(seed {seed}) {_STATUS_TEXT[status]} after {steps} steps: "
@@ -718,12 +751,13 @@ def simulate(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray, par
     s, j, sh, sr, kn = _neighbor_buffers(radius.size, max(64, 32 * radius.size))
     dt = params.dt if dt is None else float(dt)
     fstate = np.array([dt, 0.0, np.inf, np.inf])
-    istate = np.zeros(6, dtype=np.int64)
+    istate = np.zeros(7, dtype=np.int64)
     fire_par = np.zeros(6)
     status = _run_kernel(x, z, vx, vz, radius, mass, kn_wall, params.e_star, params.width, params.skin,
                          params.damping_time, dt, dt, False, 0.0, -1.0, -1.0, 1, max(1, steps), int(steps),
                          1e12, s, j, sh, sr, kn, fstate, istate, fire_par)
-    if status not in (_STEP_CAP, _STATIC):
+    status = Status(status)
+    if status not in (Status.STEP_CAP, Status.STATIC):
         raise PackingError(f"simulation {_STATUS_TEXT.get(status, 'failed')} after {istate[0]} steps")
     return np.column_stack([x, z]), np.column_stack([vx, vz])
 

@@ -44,19 +44,20 @@ properties:
     description: overrides of granstat.engine.PackingParams for every ensemble
     additionalProperties: false
     properties:
-      damping_ratio: {type: number, minimum: 0}
-      steps_per_collision: {type: number, exclusiveMinimum: 0}
-      skin: {type: number, exclusiveMinimum: 0}
-      gas_spacing: {type: number, minimum: 1}
-      gas_speed: {type: number, minimum: 0}
-      ke_tol: {type: number, exclusiveMinimum: 0}
-      force_tol: {type: number, exclusiveMinimum: 0}
-      hold_checks: {type: integer, minimum: 1}
-      check_every: {type: integer, minimum: 1}
-      settle_ke: {type: number, exclusiveMinimum: 0}
-      max_steps: {type: integer, minimum: 1}
+      damping_ratio: {type: number, minimum: 0, description: "damping ratio of a mean particle's wall contact (optional; default 0.2)"}
+      steps_per_collision: {type: number, exclusiveMinimum: 0, description: "time steps per Hertz collision time of the stiffest impact (optional; default 20)"}
+      skin: {type: number, exclusiveMinimum: 0, description: "Verlet-list skin, d (optional; default 0.3)"}
+      gas_spacing: {type: number, minimum: 1, description: "lattice spacing of the initial gas in units of 2 r_max (optional; default 1.25)"}
+      gas_speed: {type: number, minimum: 0, description: "standard deviation of each initial velocity component (optional; default 0.5)"}
+      ke_tol: {type: number, exclusiveMinimum: 0, description: "static criterion, kinetic energy per particle in m g d (optional; default 1e-12)"}
+      force_tol: {type: number, exclusiveMinimum: 0, description: "static criterion, max |net force| / (m g) (optional; default 1e-4)"}
+      hold_checks: {type: integer, minimum: 1, description: "consecutive checks at which the static criterion must hold (optional; default 3)"}
+      check_every: {type: integer, minimum: 1, description: "steps between static checks (optional; default 200)"}
+      settle_ke: {type: number, exclusiveMinimum: 0, description: "fire protocol, KE per particle at which FIRE takes over (optional; default 1e-2)"}
+      max_steps: {type: integer, minimum: 1, description: "step cap per packing (optional; default 1e7)"}
   analysis:
     type: object
+    description: what to measure (granstat.analysis.AnalysisConfig)
     additionalProperties: false
     required: [bulk, extra_weight_slices, intralayer_angle, nslices]
     properties:
@@ -67,30 +68,34 @@ properties:
         maxItems: 2
         description: bulk region lo <= h < hi
       extra_weight_slices:
+        description: "further regions [lo, hi) whose P(w) is measured (Fig. 5a: 2 < h < 3)"
         type: array
         items: {type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2}
-      intralayer_angle: {type: number, minimum: 0, exclusiveMaximum: 90}
-      nslices: {type: integer, minimum: 4, maximum: 4096}
+      intralayer_angle: {type: number, minimum: 0, exclusiveMaximum: 90, description: "degrees from horizontal within which a contact is intralayer (rule angle)"}
+      nslices: {type: integer, minimum: 4, maximum: 4096, description: "number of 1-d slices for the rescaling and Fig. 11"}
   qmodel:
     type: object
+    description: the q-model runs (Secs. VI-VII)
     additionalProperties: false
     required: [fig10, fig12, fig12_2d, seed]
     properties:
-      fig10: {$ref: "#/$defs/qmodel_run"}
-      fig12: {$ref: "#/$defs/qmodel_run"}
-      fig12_2d: {$ref: "#/$defs/qmodel_run"}
-      seed: {type: integer, minimum: 0}
+      fig10: {$ref: "#/$defs/qmodel_run", description: "Fig. 10: random connectivity"}
+      fig12: {$ref: "#/$defs/qmodel_run", description: "Fig. 12: 3D relaxation, run with and without injection"}
+      fig12_2d: {$ref: "#/$defs/qmodel_run", description: "the 2D analogue of Fig. 12"}
+      seed: {type: integer, minimum: 0, description: "seed of every q-model run"}
   figures:
     type: object
+    description: figure output
     additionalProperties: false
     required: [formats, scatter_size, example_realization]
     properties:
       formats:
+        description: file formats of every figure
         type: array
         items: {enum: [pdf, png, svg]}
         minItems: 1
-      scatter_size: {type: integer, minimum: 1}
-      example_realization: {type: integer, minimum: 0}
+      scatter_size: {type: integer, minimum: 1, description: "(f, phi) points per panel of Fig. 3"}
+      example_realization: {type: integer, minimum: 0, description: "the packing drawn in Figs. 1, 2b and 7a"}
 $defs:
   ensemble:
     type: object
@@ -119,10 +124,10 @@ $defs:
     additionalProperties: false
     required: [lattice, layers, size, realizations]
     properties:
-      lattice: {enum: ["2d", "2d3", "3d"]}
-      p: {type: number, minimum: 0, maximum: 1}
-      p_bottom: {type: number, minimum: 0, maximum: 1}
-      injection: {type: boolean}
-      layers: {type: integer, minimum: 2}
-      size: {type: integer, minimum: 3}
-      realizations: {type: integer, minimum: 1}
+      lattice: {enum: ["2d", "2d3", "3d"], description: "2d: two supporting sites; 2d3: Fig. 10a's three; 3d: fcc stacking"}
+      p: {type: number, minimum: 0, maximum: 1, description: "probability that a site cuts one of its bonds (optional; default 0)"}
+      p_bottom: {type: number, minimum: 0, maximum: 1, description: "p for the transmission into the last layer (optional; default p)"}
+      injection: {type: boolean, description: "add mg = 1 per site and layer (optional; default true; fig12 runs both)"}
+      layers: {type: integer, minimum: 2, description: "number of layers (depth t)"}
+      size: {type: integer, minimum: 3, description: "linear size of a layer: size sites in 2D, size^2 in 3D"}
+      realizations: {type: integer, minimum: 1, description: independent columns}
