@@ -37,3 +37,6 @@ rule all:
     input:
         ALL_FIGURES,
         ALL_TABLES,
+        DEPTH_FIGURE,
+        SENSITIVITY,
+        SENSITIVITY_FIGURE,

@@ -23,18 +23,22 @@ STAMP = VENV / ".granstat-installed"
 
 
 def ensure_venv() -> None:
-    """Create .venv and install granstat with its test extra, once per pyproject change."""
+    """Create .venv and install granstat with its test extra, once per change of
+    pyproject.toml or constraints.txt."""
     if sys.version_info[:2] < (3, 11):
         sys.exit(f"granstat needs Python >= 3.11, this is {sys.version.split()[0]}")
-    pyproject = ROOT / "pyproject.toml"
-    if STAMP.exists() and STAMP.read_text() == pyproject.read_text():
+    pyproject, constraints = ROOT / "pyproject.toml", ROOT / "constraints.txt"
+    wanted = pyproject.read_text() + constraints.read_text()
+    if STAMP.exists() and STAMP.read_text() == wanted:
         return
     if not (BIN / "python").exists():
         print(f"creating {VENV}", flush=True)
         venv.EnvBuilder(with_pip=True).create(VENV)
     pip = [str(BIN / "python"), "-m", "pip", "install", "--disable-pip-version-check", "-q"]
-    subprocess.run(pip + ["-e", f"{ROOT}[test]"], check=True)
-    STAMP.write_text(pyproject.read_text())
+    # the exact versions that produced the published results (constraints.txt), so a fresh
+    # machine reproduces the bytes; pyproject.toml keeps ranges for library users
+    subprocess.run(pip + ["-e", f"{ROOT}[test]", "-c", str(constraints)], check=True)
+    STAMP.write_text(wanted)
 
 
 def main() -> int:

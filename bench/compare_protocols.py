@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
+import yaml
 
 from granstat import summary
 from granstat.analysis import AnalysisConfig, EnsembleMeasurement
@@ -27,10 +29,28 @@ from granstat.engine import PackingError, PackingParams
 from granstat.ensemble import pack_realizations
 from granstat.reproduction import compare_measurements
 
-ENSEMBLES = {  # as in config/config.yaml
-    "amorphous": (dict(r_min=0.4, r_max=0.6), AnalysisConfig(nc_rule_bulk="none", nc_rule_bottom="angle")),
-    "crystalline": (dict(r_min=0.49, r_max=0.51), AnalysisConfig(nc_rule_bulk="angle", nc_rule_bottom="angle")),
-}
+CONFIG = Path(__file__).resolve().parents[1] / "config" / "config.yaml"
+
+
+def load_ensembles(path: Path = CONFIG) -> dict[str, tuple[dict, AnalysisConfig]]:
+    """Geometry and analysis of every generated ensemble of the workflow config (the one source
+    of truth): {name: (PackingParams keywords without the protocol, AnalysisConfig)}."""
+    cfg = yaml.safe_load(path.read_text())
+    a = cfg["analysis"]
+    out = {}
+    for name, ens in cfg["ensembles"].items():
+        if "files" in ens:
+            continue
+        geometry = {k: ens[k] for k in ("n", "r_min", "r_max", "width", "deformation")}
+        analysis = AnalysisConfig.from_dict({"bulk": a["bulk"], "extra_weight_slices": a["extra_weight_slices"],
+                                             "intralayer_angle": a["intralayer_angle"], "nslices": a["nslices"],
+                                             "nc_rule_bulk": ens["nc_rule_bulk"],
+                                             "nc_rule_bottom": ens["nc_rule_bottom"]})
+        out[name] = ({**geometry, **cfg.get("engine", {})}, analysis)
+    return out
+
+
+ENSEMBLES = load_ensembles()
 
 
 def parse_variant(text: str) -> tuple[str, dict]:

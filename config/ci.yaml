@@ -24,6 +24,10 @@ ensembles:
     protocol: fire
     nc_rule_bulk: angle
     nc_rule_bottom: angle
+  amorphous_hard: {realizations: 3, n: 590, r_min: 0.4, r_max: 0.6, width: 12.0, deformation: 1.0e-4,
+                   protocol: fire, nc_rule_bulk: none, nc_rule_bottom: angle}
+  crystalline_hard: {realizations: 3, n: 590, r_min: 0.49, r_max: 0.51, width: 12.0, deformation: 1.0e-4,
+                     protocol: fire, nc_rule_bulk: angle, nc_rule_bottom: angle}
 # the crosscheck target (`snakemake crosscheck --configfile config/ci.yaml`, needs LAMMPS):
 # the same small damped-MD packings from granstat's engine and from LAMMPS
   md_granstat: {engine: granstat, protocol: md, realizations: 4, n: 150, r_min: 0.4, r_max: 0.6, width: 8.0,

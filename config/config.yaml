@@ -26,6 +26,33 @@ ensembles:
     protocol: fire
     nc_rule_bulk: angle      # horizontal neighbours of a crystal row are not "above"
     nc_rule_bottom: angle
+  # Sec. II-A, footnote [foothard]: "harder particles (deformation 0.01 %) gave similar results".
+  # 300 realizations each (~3x the steps per packing of the soft ones): combined errors of a
+  # soft-hard difference ~2.2x the soft ensemble's own, e.g. 0.002 on <n_c + n_b> and ~0.003 on
+  # the bulk rho_{n_c}: enough to tell "similar" from a change of the contact geometry. Made
+  # only by the hard_particles target, not by `all`.
+  amorphous_hard:
+    realizations: 300
+    n: 1180
+    r_min: 0.4
+    r_max: 0.6
+    width: 24.0
+    deformation: 1.0e-4
+    protocol: fire
+    nc_rule_bulk: none
+    nc_rule_bottom: angle
+  crystalline_hard:
+    realizations: 300
+    n: 1180
+    r_min: 0.49
+    r_max: 0.51
+    width: 24.0
+    deformation: 1.0e-4
+    protocol: fire
+    nc_rule_bulk: angle
+    nc_rule_bottom: angle
+
+hard_particles: {amorphous: amorphous_hard, crystalline: crystalline_hard}   # soft (the paper roles) vs hard
 
 engine: {}                   # optional overrides of granstat.engine.PackingParams (e.g. settle_ke)
 

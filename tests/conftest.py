@@ -1,8 +1,33 @@
-"""Shared fixtures: small static packings from the engine, built once per session."""
+"""Shared fixtures and helpers: small static packings from the engine, built once per
+session; a copy of the workflow and a snakemake runner for the workflow tests."""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
 from granstat.engine import PackingParams, make_packing
+
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = Path(sys.executable).with_name("snakemake")
+
+
+def copy_workflow(dest: Path) -> Path:
+    """The workflow (Snakefile, workflow/, config/, profiles/) copied into ``dest``."""
+    for name in ("Snakefile", "workflow", "config", "profiles"):
+        src = ROOT / name
+        (shutil.copytree if src.is_dir() else shutil.copy)(src, dest / name)
+    return dest
+
+
+def run_snakemake(cwd: Path, *args: str, timeout: int = 900, env: dict | None = None) -> subprocess.CompletedProcess:
+    full_env = {**os.environ, **(env or {})}
+    return subprocess.run([str(SNAKEMAKE), *args], cwd=cwd, capture_output=True, text=True, timeout=timeout,
+                          env=full_env)
 
 
 @pytest.fixture(scope="session")
@@ -23,9 +48,7 @@ def small_packings(small_params):
 @pytest.fixture(scope="session")
 def reference_run(tmp_path_factory):
     """The CI configuration of the workflow, run once, uninterrupted, on 2 cores."""
-    from test_workflow import _copy_workflow, _snakemake
-
-    wd = _copy_workflow(tmp_path_factory.mktemp("reference"))
-    res = _snakemake(wd, "--cores", "2", "all", "--configfile", "config/ci.yaml")
+    wd = copy_workflow(tmp_path_factory.mktemp("reference"))
+    res = run_snakemake(wd, "--cores", "2", "all", "--configfile", "config/ci.yaml")
     assert res.returncode == 0, res.stderr[-5000:]
     return wd

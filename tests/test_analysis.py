@@ -126,19 +126,29 @@ def test_weights_from_above_equal_weights_from_below_in_engine_packings(small_pa
         assert np.all(net.n_below() >= 1)  # every static particle rests on something
 
 
-def test_slice_rescaling_gives_unit_mean(small_packings):
-    m = EnsembleMeasurement().compute(small_packings)
-    for name in ("w_bottom",):
-        h = m.data[name]
-        dens, _ = h.density(h.total().sum())
-        assert np.sum(dens.sum(axis=0) * h.centers * h.widths) == pytest.approx(1.0, abs=0.02)
+def test_slice_rescaling_gives_unit_mean_in_every_slice(small_packings):
+    """w = W / <W>_slice and f = F / <F>_slice: the mean is exactly 1 in every occupied slice
+    of every realization, and the measured bulk P(w), P(f) and bottom P(w) have mean 1."""
+    from granstat.analysis import ContactNetwork, _slice_rescale
+
+    for pk in small_packings:
+        net = ContactNetwork().compute(pk)
+        for values, heights in ((net.weights, pk.position[:, 1]), (net.force, net.contact_height)):
+            scaled, s = _slice_rescale(values, heights, 64)
+            for k in np.unique(s):
+                assert scaled[s == k].mean() == pytest.approx(1.0, abs=1e-12)
+    m = EnsembleMeasurement(AnalysisConfig(bulk=(2.0, 8.0))).compute(small_packings)
+    for name in ("w_bulk", "f_bulk", "w_bottom"):
+        h = m.data[name].summed()
+        mean = np.sum(h.counts * h.centers) / h.counts.sum()  # bin centres: exact to half a bin
+        assert mean == pytest.approx(1.0, abs=0.5 * h.widths[0] + 0.01), name
 
 
 def _assert_same(a, b):
     for k, v in a.data.items():
         o = b.data[k]
-        if isinstance(v, np.ndarray):
-            np.testing.assert_array_equal(np.sort(v, axis=0), np.sort(o, axis=0))
+        if isinstance(v, np.ndarray):  # sample rows, e.g. (f, phi) pairs: compare whole rows, in any order
+            np.testing.assert_array_equal(v[np.lexsort(v.T[::-1])], o[np.lexsort(o.T[::-1])])
         elif isinstance(v, Histogram):
             np.testing.assert_array_equal(v.counts, o.counts)
             np.testing.assert_array_equal(v.outside, o.outside)

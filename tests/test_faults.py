@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
-from test_workflow import SNAKEMAKE, _copy_workflow, _snakemake
+from conftest import SNAKEMAKE, copy_workflow as _copy_workflow, run_snakemake as _snakemake
 
 pytestmark = pytest.mark.workflow
 

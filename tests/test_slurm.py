@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 from test_faults import assert_same_results
-from test_workflow import ROOT, _copy_workflow, _snakemake
+from conftest import ROOT, copy_workflow as _copy_workflow, run_snakemake as _snakemake
 
 pytestmark = pytest.mark.workflow
 PLUGINS = ["snakemake-executor-plugin-slurm==2.8.0", "snakemake-executor-plugin-slurm-jobstep==0.6.1", "throttler==1.2.3"]

@@ -37,30 +37,30 @@ def test_small_fz_logarithmic_divergence_eq_pfzlog():
     assert slope == pytest.approx(-2 / np.pi * p0, rel=1e-3)
 
 
-# Table I of the paper: deformation, gamma, rho0, rho1, <n_c>, alpha (rho2 = rho3), <n_c>, alpha (rho3 = 0)
-TABLE_I = [
-    (25, 2.4, 0.23, 0.58, 1.05, 2.29, 0.96, 2.51),
-    (30, 2.6, 0.21, 0.26, 1.60, 1.63, 1.33, 1.96),
-    (37, 2.8, 0.14, 0.18, 1.88, 1.49, 1.54, 1.81),
-    (45, 3.8, 0.00, 0.05, 2.42, 1.57, 1.95, 1.95),
-]
+def _paper_table_one() -> dict:
+    """The printed outputs of Table I, from config/paper_values.yaml (the one transcription)."""
+    import yaml
+    from pathlib import Path
+
+    values = yaml.safe_load((Path(__file__).resolve().parents[1] / "config/paper_values.yaml").read_text())["values"]
+    return {v["key"]: v["value"] for v in values if v["key"].startswith("table1_") and v["key"] != "table1_alpha_rms"}
 
 
-@pytest.mark.parametrize("row", TABLE_I)
-def test_table_one_from_the_papers_inputs(row):
-    """The printed inputs are rounded (the paper computed from raw data): every
-    printed output must lie within the range the input rounding allows."""
-    _, gamma, rho0, rho1, *printed = row
-    grid = np.array(np.meshgrid(gamma + np.array([-0.05, 0.05]), rho0 + np.array([-0.005, 0.005]),
-                                rho1 + np.array([-0.005, 0.005]))).reshape(3, -1)
-    grid[1:] = np.maximum(grid[1:], 0.0)
-    out = theory.rubber_table(*grid)
-    keys = ("nc_rho2_eq_rho3", "alpha_rho2_eq_rho3", "nc_rho3_zero", "alpha_rho3_zero")
-    central = theory.rubber_table(gamma, rho0, rho1)
-    for key, value in zip(keys, printed):
-        lo, hi = out[key].min(), out[key].max()
-        assert lo - 0.005 <= value <= hi + 0.005, (key, value, lo, hi)
-        assert abs(central[key] - value) < 0.05 * value  # and close to the central value
+@pytest.mark.parametrize("deformation", [25, 30, 37, 45])
+def test_table_one_from_the_papers_inputs(deformation):
+    """granstat.reproduction.table_one recomputes Table I from the paper's printed inputs
+    (gamma, rho_0, rho_1). They are rounded (the paper computed from raw data): every printed
+    output must lie within the range that the rounding of the inputs allows, and near the
+    central value."""
+    from granstat.reproduction import table_one
+
+    row = table_one().set_index("deformation_percent").loc[deformation]
+    printed = _paper_table_one()
+    for key, suffix in (("nc_rho2_eq_rho3", "nc_eq"), ("alpha_rho2_eq_rho3", "alpha_eq"),
+                        ("nc_rho3_zero", "nc_zero"), ("alpha_rho3_zero", "alpha_zero")):
+        value = printed[f"table1_{deformation}_{suffix}"]
+        assert abs(row[key] - value) <= row[key + "_range"] + 0.005, (key, value, row[key], row[key + "_range"])
+        assert abs(row[key] - value) < 0.05 * value
 
 
 def test_top_layer_second_moment_from_polydispersity():

@@ -1,10 +1,6 @@
 """The Snakemake workflow end to end on the CI configuration, and its input validation."""
 
-import os
 import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import h5py
 import numpy as np
@@ -12,22 +8,9 @@ import pandas as pd
 import pytest
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-SNAKEMAKE = Path(sys.executable).with_name("snakemake")
+from conftest import ROOT, copy_workflow as _copy_workflow, run_snakemake as _snakemake
+
 pytestmark = pytest.mark.workflow
-
-
-def _copy_workflow(dest: Path) -> Path:
-    for name in ("Snakefile", "workflow", "config", "profiles"):
-        src = ROOT / name
-        (shutil.copytree if src.is_dir() else shutil.copy)(src, dest / name)
-    return dest
-
-
-def _snakemake(cwd: Path, *args: str, timeout: int = 900, env: dict | None = None) -> subprocess.CompletedProcess:
-    full_env = {**os.environ, **(env or {})}
-    return subprocess.run([str(SNAKEMAKE), *args], cwd=cwd, capture_output=True, text=True, timeout=timeout,
-                          env=full_env)
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +26,8 @@ def test_every_named_output_exists(ci_run):
         assert any(f.startswith(f"fig{n:02d}_") and f.endswith(".pdf") for f in figures), n
         assert any(f.startswith(f"fig{n:02d}_") and f.endswith(".png") for f in figures), n
     for t in ("table1_rubber.csv", "table1_rubber.tex", "table2_ncnb.csv", "table2_ncnb.tex",
-              "paper_comparison.csv", "paper_comparison.md"):
+              "paper_comparison.csv", "paper_comparison.md", "wall_force_validation.csv", "depth_profiles.csv",
+              "sensitivity.csv", "sensitivity.md"):
         assert (ci_run / "results/tables" / t).stat().st_size > 0
     assert not list((ci_run / "results").rglob("*.tmp*")), "temporary files left behind"
 
@@ -68,9 +52,11 @@ def test_packings_in_the_workflow_are_static(ci_run):
 
 @pytest.mark.parametrize("edit, key", [
     (lambda c: c.update(frobnicate=1), "frobnicate"),
-    (lambda c: c["ensembles"]["amorphous"].update(n=-5), "n"),
-    (lambda c: c["ensembles"]["amorphous"].update(r_min=0.7), "r_min"),
-    (lambda c: c.update(ensembles={}), "amorphous"),
+    (lambda c: c["ensembles"]["amorphous"].update(n=-5), "['ensembles']['amorphous']['n']"),
+    (lambda c: c["ensembles"]["amorphous"].update(r_min=0.7), "'ensembles.amorphous' / 'engine': invalid packing parameter 'r_min'"),
+    (lambda c: c.update(ensembles={}), "config key 'ensembles.amorphous': no ensemble 'amorphous'"),
+    (lambda c: c.update(paper={"crystalline": "nowhere"}), "config key 'paper.crystalline': no ensemble 'nowhere'"),
+    (lambda c: c["ensembles"]["crystalline"].update(friction=0.3), "'ensembles.crystalline.friction': needs 'engine: lammps'"),
     (lambda c: c["analysis"].update(intralayer_angle=95), "intralayer_angle"),
 ])
 def test_bad_config_names_the_key_and_creates_nothing(tmp_path, edit, key):
@@ -132,3 +118,41 @@ def test_crosscheck_runs_on_the_ci_config(tmp_path):
     assert len(times) == 2 and times["packings"].min() >= 2
     with h5py.File(next((wd / "results/packings/md_lammps").glob("*.h5"))) as f:
         assert all(g.attrs["engine"] == "lammps" for g in f["realizations"].values())
+
+
+def test_the_workflow_is_lint_clean(tmp_path):
+    res = _snakemake(_copy_workflow(tmp_path), "--lint", timeout=300)
+    assert "Congratulations, your workflow is in a good condition" in res.stdout + res.stderr, res.stdout[-3000:]
+
+
+def test_claim_targets_report_what_they_measure(ci_run):
+    """depth_profiles and sensitivity (part of `all`), and the comparison's separate counts and
+    'explained by' column."""
+    depth = pd.read_csv(ci_run / "results/tables/depth_profiles.csv")
+    assert set(depth["ensemble"]) == {"amorphous", "crystalline"}
+    full = depth[depth["particles"] >= 1]
+    assert np.allclose(full[[f"rho_{k}" for k in range(5)]].sum(axis=1), 1.0, atol=0.01)
+    assert np.all((full["coordination"] > 2) & (full["coordination"] < 6.5))
+    sens = pd.read_csv(ci_run / "results/tables/sensitivity.csv")
+    assert set(sens["definition"]) == {"intralayer rule", "slice rescaling", "top surface"}
+    assert sens.groupby(["key", "definition"])["default"].sum().eq(1).all()  # one default reading each
+    md = (ci_run / "results/tables/paper_comparison.md").read_text()
+    assert "numbers that depend on the packing simulations:" in md and "the q-model's numbers:" in md
+    comp = pd.read_csv(ci_run / "results/tables/paper_comparison.csv")
+    no = comp[~comp["agrees"]]
+    assert no["explained_by"].fillna("").str.len().gt(0).all()  # every "no" is explained or says unexplained
+    assert (comp.loc[comp["agrees"], "explained_by"].fillna("") == "").all()
+
+
+def test_hard_particles_target_runs_on_the_ci_config(ci_run, tmp_path):
+    wd = tmp_path / "run"  # a copy: the reference run stays as `all` left it
+    shutil.copytree(ci_run, wd, symlinks=True)
+    res = _snakemake(wd, "--cores", "2", "hard_particles", "--configfile", "config/ci.yaml")
+    assert res.returncode == 0, res.stderr[-3000:]
+    df = pd.read_csv(wd / "results/tables/hard_particles.csv")
+    values = df[df["statistic"] == "value"]
+    assert {"rho_bulk_2", "coordination_bulk", "table2_2_2"} <= set(values["key"])
+    core = values[values["key"].str.startswith(("rho_bulk", "rho_bottom", "table2_", "coordination"))]
+    assert np.all(np.isfinite(core[["soft", "hard"]].to_numpy()))  # tail fits may fail on 3 packings
+    assert (df["statistic"].str.startswith("chi2")).sum() >= 8
+    assert (wd / "results/figures/hard_particles.png").stat().st_size > 0

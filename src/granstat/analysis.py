@@ -47,7 +47,7 @@ import numpy as np
 
 from . import units
 from .engine import Packing
-from .io import atomic_output, open_checked
+from .io import atomic_output, environment, open_checked
 from .stats import Histogram, Means
 
 NC_RULES = ("none", "angle", "topological")
@@ -74,8 +74,7 @@ class ContactNetwork:
         a = p.contact_pairs[:, 0].astype(np.int64)
         b = p.contact_pairs[:, 1].astype(np.int64)
         pos = p.position
-        dx = pos[b, 0] - pos[a, 0]
-        dx -= width * np.round(dx / width)
+        dx = units.minimum_image(pos[b, 0] - pos[a, 0], width)
         dz = pos[b, 1] - pos[a, 1]
         b_higher = dz >= 0
         self._lower = np.where(b_higher, a, b)
@@ -275,6 +274,13 @@ class AnalysisConfig:
     w_bins: int = 60
     phi_bins: int = 36
     nslices: int = 64
+    depth_bin: float = 2.5
+    """Width (d) of the height bins of the depth profiles rho_{n_c}(h) and <n_c + n_b>(h)."""
+    depth_max: float = 50.0
+    """Upper end (d) of the depth profiles."""
+    deep_region: tuple[float, float] = (1.0, 10.0)
+    """The deep part of a packing, lo <= h < hi, above the bottom layer: where the paper's
+    crystal numbers hold (Sec. IV-A leaves the region unstated)."""
     scatter_per_packing: int = 16
 
     def __post_init__(self) -> None:
@@ -292,6 +298,16 @@ class AnalysisConfig:
             object.__setattr__(self, "rule_variants", self.rule_variants + tuple(dict.fromkeys(missing)))
         if not self.bulk[0] < self.bulk[1]:
             raise ValueError(f"analysis.bulk: lower bound must be below upper bound, got {self.bulk}")
+        if not self.deep_region[0] < self.deep_region[1]:
+            raise ValueError(f"analysis.deep_region: lower bound must be below upper bound, got {self.deep_region}")
+        if not (self.depth_bin > 0 and self.depth_max > self.depth_bin):
+            raise ValueError(f"analysis.depth_bin / depth_max: need 0 < depth_bin < depth_max, got "
+                             f"{self.depth_bin}, {self.depth_max}")
+
+    @property
+    def depth_edges(self) -> np.ndarray:
+        """Edges of the height bins of the depth profiles: 0, depth_bin, ..., >= depth_max."""
+        return np.arange(0.0, self.depth_max + 0.5 * self.depth_bin, self.depth_bin)
 
     @classmethod
     def from_dict(cls, d: dict) -> AnalysisConfig:
@@ -302,6 +318,8 @@ class AnalysisConfig:
             d["extra_weight_slices"] = tuple(tuple(float(x) for x in s) for s in d["extra_weight_slices"])
         if "rule_variants" in d:
             d["rule_variants"] = tuple(d["rule_variants"])
+        if "deep_region" in d:
+            d["deep_region"] = tuple(float(x) for x in d["deep_region"])
         known = set(cls.__dataclass_fields__)
         unknown = sorted(set(d) - known)
         if unknown:
@@ -360,10 +378,19 @@ class EnsembleMeasurement:
             "phi_sorted_nc2": Histogram.empty(phi_edges, (2,)),
             "phi_sorted_nc3": Histogram.empty(phi_edges, (3,)),
             "rho_bottom_rules": Histogram.empty(int_edges, (len(c.rule_variants),)),
+            # depth profiles (bottom particles excluded): n_c under the bulk rule, and n_c + n_b
+            # counting every contact, per height bin
+            "nc_depth": Histogram.empty(int_edges, (c.depth_edges.size - 1,)),
+            "ncnb_depth": Histogram.empty(np.arange(-0.5, 2 * MAX_NC + 1.0), (c.depth_edges.size - 1,)),
+            "rho_deep": Histogram.empty(int_edges, (1,)),
             "rho_bulk_rules": Histogram.empty(int_edges, (len(c.rule_variants),)),
             "slice_w2": Means.empty((c.nslices,)), "slice_f2": Means.empty((c.nslices,)),
             "slice_particles": Means.empty((c.nslices,)),
             "top_surface": Means.empty((1,)),
+            "top_surface_max": Means.empty((1,)),
+            # raw per-slice sums (count, sum, sum of squares) of W and F, per realization: the
+            # second moments rescaled per slice over the whole ensemble (a reading the paper leaves open)
+            "slice_raw_w": Means.empty((3, c.nslices)), "slice_raw_f": Means.empty((3, c.nslices)),
             "fz_mean_bulk": Means.empty((1,)), "fz_mean_l2l": Means.empty((1,)),
             "coordination_bulk": Means.empty((1,)),
             "max_overlap": Means.empty((1,)), "max_wall_overlap": Means.empty((1,)),
@@ -458,6 +485,15 @@ class EnsembleMeasurement:
             grp_bulk.append(np.full(int(bulk_p.sum()), g))
         d["rho_bottom_rules"].add_realization(np.concatenate(vals_bottom), np.concatenate(grp_bottom))
         d["rho_bulk_rules"].add_realization(np.concatenate(vals_bulk), np.concatenate(grp_bulk))
+        # --- depth profiles (Sec. IV-A: the crystal's order depends on height) ---
+        above_floor = ~bottom
+        depth_bin = np.searchsorted(c.depth_edges, z, side="right") - 1
+        in_range = above_floor & (depth_bin >= 0) & (depth_bin < c.depth_edges.size - 1)
+        d["nc_depth"].add_realization(nc_bulk[in_range], depth_bin[in_range])
+        d["ncnb_depth"].add_realization((nc_all + nb)[in_range], depth_bin[in_range])
+        dlo, dhi = c.deep_region
+        deep = above_floor & (z >= dlo) & (z < dhi)
+        d["rho_deep"].add_realization(nc_bulk[deep], np.zeros(int(deep.sum()), np.int64))
         # --- second moments per slice (Fig. 11) and top surface ---
         cnt_p = np.bincount(sp, minlength=ns)
         cnt_c = np.bincount(sc, minlength=ns)
@@ -470,6 +506,11 @@ class EnsembleMeasurement:
         d["slice_f2"].add_realization(f2, index)
         d["slice_particles"].add_realization(cnt_p.astype(float), index)
         d["top_surface"].add_realization([net.top_surface], index)
+        d["top_surface_max"].add_realization([float(z.max())], index)
+        for name, raw, s_idx in (("slice_raw_w", net.weights, sp), ("slice_raw_f", net.force, sc)):
+            d[name].add_realization(np.stack([np.bincount(s_idx, minlength=ns).astype(float),
+                                              np.bincount(s_idx, weights=raw, minlength=ns),
+                                              np.bincount(s_idx, weights=raw * raw, minlength=ns)]), index)
         d["max_overlap"].add_realization([net.overlap.max() if net.overlap.size else np.nan], index)
         dw = pk.radius[pk.wall_particles] - z[pk.wall_particles]
         d["max_wall_overlap"].add_realization([dw.max() if dw.size else np.nan], index)
@@ -496,6 +537,7 @@ class EnsembleMeasurement:
             with h5py.File(tmp, "w") as f:
                 f.attrs["format"] = "granstat.measurement"
                 f.attrs["format_version"] = 1
+                f.attrs["environment"] = json.dumps(environment(), sort_keys=True)
                 f.attrs["config"] = json.dumps(self.config.to_dict(), sort_keys=True)
                 f.attrs["meta"] = json.dumps(meta or {}, sort_keys=True)
                 f.attrs["realizations"] = self.realizations

@@ -89,6 +89,8 @@ class Status(enum.IntEnum):
     """The Verlet list outgrew its buffers; called again with larger ones, the kernel resumes exactly."""
 
 
+_GRAVITY = units.GRAVITY  # a compile-time constant of the kernels (numba freezes globals)
+
 # the kernel's compile-time constants
 _STATIC, _STEP_CAP, _NAN, _LEFT_BOX, _NB_OVERFLOW = (int(v) for v in Status)
 # Phases: MD deposition, FIRE relaxation.
@@ -379,7 +381,7 @@ def _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_k
         vxi = vx[i]
         vzi = vz[i]
         fxi = 0.0
-        fzi = -m[i]
+        fzi = -m[i] * _GRAVITY
         for k in range(nb_start[i], nb_start[i + 1]):
             j = nb_j[k]
             dx = x[j] + nb_shift[k] - xi
@@ -775,7 +777,7 @@ def total_energy(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray,
     if cp.size:
         i, j = cp[:, 0], cp[:, 1]
         dx = x[j] - x[i]
-        dx -= params.width * np.round(dx / params.width)
+        dx = units.minimum_image(dx, params.width)
         d = np.hypot(dx, position[j, 1] - position[i, 1])
         delta = radius[i] + radius[j] - d
         el += np.sum(0.4 * units.hertz_prefactor(params.e_star, units.reduced_radius(radius[i], radius[j])) * delta**2.5)

@@ -161,7 +161,7 @@ def assemble_packing(where: str, ids: np.ndarray, x: np.ndarray, z: np.ndarray, 
     if np.any(idx[:, 0] == idx[:, 1]):
         raise ImportError_(f"{where}: a pair joins a particle to itself")
     d = pos[idx[:, 0]] - pos[idx[:, 1]]  # from the second to the first particle
-    d[:, 0] -= w * np.round(d[:, 0] / w)
+    d[:, 0] = units.minimum_image(d[:, 0], w)
     dot = np.sum(d * pf, axis=1)
     frac = float(np.mean(dot > 0)) if dot.size else 1.0
     if frac >= SIGN_CONSISTENCY:

@@ -69,6 +69,18 @@ def version() -> str:
     return __version__
 
 
+def environment() -> dict[str, str]:
+    """Versions of what determines the bytes of an output: Python, numpy, numba, h5py, granstat.
+    Stored in every HDF5 output (attribute ``environment``), so a different environment is
+    visible rather than silent."""
+    import platform
+
+    import numba
+
+    return {"python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
+            "h5py": h5py.__version__, "granstat": version()}
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
@@ -110,6 +122,7 @@ def _write_header(f: h5py.File, parameters: dict | None) -> None:
     f.attrs["format"] = FORMAT
     f.attrs["format_version"] = FORMAT_VERSION
     f.attrs["granstat_version"] = version()
+    f.attrs["environment"] = json.dumps(environment(), sort_keys=True)
     f.attrs["parameters"] = json.dumps(parameters or {}, sort_keys=True)
 
 
@@ -356,7 +369,7 @@ def write_qmodel(path: str | os.PathLike, result) -> None:
             table[f"rho_{k}"] = counts[:, k] / norm[:, 0]
         with atomic_output(path) as tmp:
             with open(tmp, "w") as fh:
-                fh.write(f"# granstat.qmodel per-layer table, granstat {version()}\n")
+                fh.write(f"# granstat.qmodel per-layer table; environment {json.dumps(environment(), sort_keys=True)}\n")
                 for k, v in params.items():
                     fh.write(f"# {k} = {json.dumps(v)}\n")
                 pd.DataFrame(table).to_csv(fh, index=False)
@@ -366,6 +379,7 @@ def write_qmodel(path: str | os.PathLike, result) -> None:
             f.attrs["format"] = "granstat.qmodel"
             f.attrs["format_version"] = 1
             f.attrs["granstat_version"] = version()
+            f.attrs["environment"] = json.dumps(environment(), sort_keys=True)
             f.attrs["model"] = json.dumps(params, sort_keys=True)
             for k in _QMODEL_ARRAYS:
                 f.create_dataset(k, data=getattr(result, k))

@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.patches import Circle, FancyArrowPatch  # noqa: E402
 
-from . import summary  # noqa: E402
+from . import summary, units  # noqa: E402
 from .analysis import ContactNetwork, EnsembleMeasurement  # noqa: E402
 from .engine import Packing  # noqa: E402
 from .io import atomic_output  # noqa: E402
@@ -60,7 +60,7 @@ def _draw_packing(ax, pk: Packing, net: ContactNetwork, z_range=(0, 12), x_range
     for i in np.flatnonzero((z > z_range[0] - 1) & (z < z_range[1] + 1)):
         ax.add_patch(Circle((x[i], z[i]), pk.radius[i], fc="0.85", ec="0.5", lw=0.3))
     dx = x[net.upper] - x[net.lower]
-    dx -= width * np.round(dx / width)
+    dx = units.minimum_image(dx, width)
     segs = np.stack([np.column_stack([x[net.lower], z[net.lower]]),
                      np.column_stack([x[net.lower] + dx, z[net.upper]])], axis=1)
     inside = (z[net.lower] < z_range[1]) & (z[net.upper] > z_range[0])
@@ -225,15 +225,22 @@ def fig06(m: EnsembleMeasurement) -> plt.Figure:
 def fig07(m_crys: EnsembleMeasurement, m_amor: EnsembleMeasurement, pk: Packing) -> plt.Figure:
     """Crystalline packings: (a) picture, (b) P(f) vs amorphous, (c) P(w) bulk and bottom."""
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    from .stats import histogram_chi2
+
     net = ContactNetwork(m_crys.config.intralayer_angle).compute(pk)
     width = pk.width
-    _draw_packing(axes[0], pk, net, z_range=(0, min(14, 0.6 * width)), x_range=(0, width))
-    axes[0].set_title("(a)")
+    # a detail, with thin force lines, so that the grains stay visible
+    _draw_packing(axes[0], pk, net, z_range=(0, 8), x_range=(0, min(12.0, width)),
+                  line_scale=0.8 / np.mean(net.force))
+    axes[0].set_title("(a) detail, line width $\\propto F$")
     b = axes[1]
     x, d, e = summary.pdf(m_crys, "f_bulk")
     _errplot(b, x, d, e, BULK, label="crystalline")
     x, d, e = summary.pdf(m_amor, "f_bulk")
     b.plot(x, d, "k-", lw=1, label="amorphous")
+    chi2, dof = histogram_chi2(m_crys.data["f_bulk"], m_amor.data["f_bulk"], 4.0)
+    b.text(0.97, 0.6, f"crystalline vs amorphous:\n$\\chi^2$/dof = {chi2:.0f}/{dof}", transform=b.transAxes,
+           ha="right", fontsize=8)
     b.set_xlim(0, 4)
     b.set_xlabel("$f$")
     b.set_ylabel("$P(f)$")
@@ -241,11 +248,14 @@ def fig07(m_crys: EnsembleMeasurement, m_amor: EnsembleMeasurement, pk: Packing)
     b.set_title("(b)")
     c = axes[2]
     x, d, e = summary.pdf(m_crys, "w_bulk")
-    _errplot(c, x, d, e, BULK)
+    _errplot(c, x, d, e, BULK, label="crystalline bulk")
     x, d, e = summary.pdf(m_crys, "w_bottom")
-    _errplot(c, x, d, e, BOTTOM)
+    _errplot(c, x, d, e, BOTTOM, label="crystalline bottom")
+    # "compare with Fig. 6b": the amorphous bulk P_2(w), normalised on its own
+    x, d, _ = summary.pdf_nc(m_amor, "w_bulk", 2)
+    c.plot(x, d, "k-", lw=1, label="amorphous bulk ${\\cal P}_2(w)$")
     w = np.linspace(0, 4, 200)
-    c.plot(w, q_model_pw(w, 2), "k:", lw=1, label="Eq. (qpw), $n_c=2$")
+    c.plot(w, q_model_pw(w, 2), "k:", lw=1, label="q-model, Eq. (qpw), $n_c=2$")
     c.set_xlim(0, 4)
     c.set_xlabel("$w$")
     c.set_ylabel("${\\cal P}(w)$")
@@ -314,7 +324,8 @@ def fig10(q: QModelResult) -> plt.Figure:
     b.set_ylabel("${\\cal P}(w)$")
     b.legend(frameon=False)
     rb, rt = q.rho(bottom), q.rho(bulk)
-    b.set_title(f"(b) $\\rho$ bulk {np.round(rt, 2)}, bottom {np.round(rb, 2)}", fontsize=8)
+    fmt = lambda r: ", ".join(f"{v:.2f}" for v in r)  # noqa: E731
+    b.set_title(f"(b) $\\rho_{{0..3}}$: bulk {fmt(rt)}; bottom {fmt(rb)}", fontsize=8)
     return fig
 
 
@@ -341,16 +352,124 @@ def fig12(q3_inj: QModelResult, q3_noinj: QModelResult, q2_inj: QModelResult, q2
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     for ax, (qi, qn), limit, title in ((axes[0], (q3_inj, q3_noinj), 4 / 3, "(a) 3D (fcc)"),
                                        (axes[1], (q2_inj, q2_noinj), 3 / 2, "(b) 2D, $N=2$")):
-        for q, st, lab in ((qi, BULK, "with injection"), (qn, BOTTOM, "without injection")):
+        styles = ((qi, dict(marker="o", mfc="k", mec="k", color="k", ls="-", lw=0.8, ms=3.5), "with injection"),
+                  (qn, dict(marker="s", mfc="none", mec="k", color="k", ls="--", lw=0.8, ms=3.5), "without injection"))
+        for q, st, lab in styles:
             w2, err = q.w2_mean()
             t = np.arange(w2.size)
             sel = t >= 1
-            y = t[sel] * np.abs(w2[sel] - limit)
-            ax.errorbar(t[sel], y, yerr=t[sel] * np.nan_to_num(err[sel]), **{**st, "label": lab, "ms": 2},
-                        errorevery=max(1, sel.sum() // 60), markevery=max(1, sel.sum() // 200))
+            # averaged in logarithmic bins of t: the per-layer noise beyond t ~ 300 hides the trend
+            tb, yb, eb = summary.log_binned(t[sel], t[sel] * np.abs(w2[sel] - limit), t[sel] * np.nan_to_num(err[sel]))
+            ax.errorbar(tb, yb, yerr=eb, capsize=0, elinewidth=0.6, label=lab, **st)
         ax.set_xscale("log")
-        ax.set_xlabel("$t$")
+        ax.set_xlabel("$t$ (log bins, 10 per decade)")
         ax.set_ylabel(f"$t\\,|\\langle w^2\\rangle^{{(t)}} - {limit:.4g}|$")
         ax.set_title(title)
         ax.legend(frameon=False)
+    return fig
+
+
+def depth_profiles(measurements: dict[str, EnsembleMeasurement]) -> plt.Figure:
+    """rho_{n_c}(h) (bulk n_c rule, bottom layer excluded) and <n_c + n_b>(h) of each ensemble:
+    the crystal's order depends on the height (Sec. IV-A states rho_2 = 0.9, rho_1 = 0.1 without
+    a region)."""
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.8))
+    markers = ("o", "s", "^", "D", "v")
+    for (ens, m), mk in zip(measurements.items(), markers):
+        p = summary.depth_profile(m)
+        h = 0.5 * (p["h_lo"] + p["h_hi"])
+        for k, ls, fill in ((1, ":", "none"), (2, "-", "k"), (3, "--", "0.6")):
+            ok = np.isfinite(p["rho"][:, k])
+            a.errorbar(h[ok], p["rho"][ok, k], yerr=p["rho_err"][ok, k], marker=mk, mfc=fill, mec="k", color="k",
+                       ls=ls, lw=0.8, ms=4, capsize=0, elinewidth=0.6, label=f"{ens}, $\\rho_{k}$")
+        ok = np.isfinite(p["coordination"])
+        b.errorbar(h[ok], p["coordination"][ok], yerr=p["coordination_err"][ok], marker=mk, mfc="none", mec="k",
+                   color="k", ls="-", lw=0.8, ms=4, capsize=0, elinewidth=0.6, label=ens)
+    a.set_xlabel(f"$h$ (bins of {next(iter(measurements.values())).config.depth_bin:g} d)")
+    a.set_ylabel("$\\rho_{n_c}(h)$")
+    a.set_ylim(0, 1)
+    a.legend(frameon=False, fontsize=7, ncol=2)
+    a.set_title("(a) fraction of particles with $n_c$ contacts from above")
+    b.set_xlabel("$h$")
+    b.set_ylabel("$\\langle n_c + n_b\\rangle(h)$")
+    b.legend(frameon=False, fontsize=8)
+    b.set_title("(b) contacts per particle")
+    return fig
+
+
+def hard_particles(ms: dict[str, EnsembleMeasurement]) -> plt.Figure:
+    """The paper's softness (deformation 1e-3, lines) against harder particles (1e-4, symbols):
+    bulk P(f), bulk and bottom P(w), and the bulk and bottom rho_{n_c}, for both ensembles."""
+    fig, axes = plt.subplots(1, 4, figsize=(17, 3.8))
+    for ens, color in (("amorphous", "k"), ("crystalline", "tab:blue")):
+        soft, hard = ms[ens], ms[f"{ens}_hard"]
+        for ax, name, xl in ((axes[0], "f_bulk", "$f$ (bulk)"), (axes[1], "w_bulk", "$w$ (bulk)"),
+                             (axes[2], "w_bottom", "$w$ (bottom)")):
+            x, d, _ = summary.pdf(soft, name)
+            ax.plot(x, d, "-", color=color, lw=1, label=f"{ens}, soft")
+            x, d, e = summary.pdf(hard, name)
+            _errplot(ax, x, d, e, dict(marker="o", mfc="none", mec=color, color=color, ls="none", ms=3.5),
+                     label=f"{ens}, hard")
+            ax.set_xlim(0, 4)
+            ax.set_xlabel(xl)
+        for region, offset, mk in (("bulk", -0.2, "o"), ("bottom", 0.2, "s")):
+            for m, fill, dx in ((soft, color, -0.05), (hard, "none", 0.05)):
+                rho, err = summary.rho_nc(m, region)
+                k = np.arange(5)
+                axes[3].errorbar(k + offset + dx + (0.02 if color != "k" else 0), rho[:5], yerr=err[:5], marker=mk,
+                                 mfc=fill, mec=color, color=color, ls="none", ms=4, capsize=0)
+    axes[0].set_ylabel("$P(f)$")
+    axes[1].set_ylabel("${\\cal P}(w)$")
+    axes[2].set_ylabel("${\\cal P}(w)$")
+    axes[0].legend(frameon=False, fontsize=7)
+    axes[3].set_xlabel("$n_c$ (circles bulk, squares bottom; filled soft, open hard)")
+    axes[3].set_ylabel("$\\rho_{n_c}$")
+    for ax, t in zip(axes, "abcd"):
+        ax.set_title(f"({t})")
+    return fig
+
+
+def sensitivity(amor: EnsembleMeasurement, crys: EnsembleMeasurement) -> plt.Figure:
+    """The open definitions: (a) bottom rho_{n_c} (amorphous) and the crystal's bulk rho_2 under
+    every intralayer rule; (b) <w^2>(h) with per-realization and per-ensemble slice rescaling;
+    (c) the relaxation depths under each rescaling and top-surface definition."""
+    fig, (a, b, c) = plt.subplots(1, 3, figsize=(16, 3.8))
+    fig.subplots_adjust(wspace=0.75)
+    rules = amor.config.rule_variants
+    x = np.arange(len(rules))
+    for k, mk in zip(range(4), ("v", "o", "s", "^")):
+        vals = [summary.rho_nc(amor, "bottom", r) for r in rules]
+        a.errorbar(x, [v[0][k] for v in vals], yerr=[v[1][k] for v in vals], marker=mk, mfc="none", mec="k",
+                   color="k", ls="-", lw=0.6, ms=4, capsize=0, label=f"amorphous bottom $\\rho_{k}$")
+    vals = [summary.rho_nc(crys, "bulk", r) for r in crys.config.rule_variants]
+    a.errorbar(np.arange(len(vals)), [v[0][2] for v in vals], yerr=[v[1][2] for v in vals], marker="D", mfc="tab:blue",
+               mec="tab:blue", color="tab:blue", ls="--", lw=0.6, ms=4, capsize=0, label="crystal bulk $\\rho_2$")
+    a.set_xticks(x, rules, rotation=30, fontsize=7)
+    a.set_ylabel("$\\rho_{n_c}$")
+    a.legend(frameon=False, fontsize=7)
+    a.set_title("(a) intralayer rule")
+    for rescaling, st in (("realization", dict(marker="o", mfc="none", ls="none")),
+                          ("ensemble", dict(marker="x", ls="none"))):
+        prof = summary.slice_profile(amor, rescaling)
+        ok = np.isfinite(prof["w2"]) & (prof["count"] > 1)
+        b.errorbar(prof["h"][ok], prof["w2"][ok], yerr=np.nan_to_num(prof["w2_err"][ok]), color="k", ms=3.5,
+                   capsize=0, elinewidth=0.6, label=f"rescaled per slice and {rescaling}", **st)
+    b.set_xlabel("$h$")
+    b.set_ylabel("$\\langle w^2\\rangle$")
+    b.legend(frameon=False, fontsize=7)
+    b.set_title("(b) slice rescaling")
+    labels, values, errors = [], [], []
+    for key in ("w2", "f2"):
+        for rescaling in summary.RESCALINGS:
+            for top in summary.TOP_SURFACES:
+                v = summary.relaxation_depth(amor, key, 0.9, rescaling, top)
+                labels.append(f"<{key[0]}^2>, {rescaling}, {top}")
+                values.append(v.value)
+                errors.append(v.err)
+    c.errorbar(values, np.arange(len(values)), xerr=errors, fmt="o", color="k", mfc="none", capsize=0)
+    c.axvspan(8, 12, color="0.9", zorder=0, label="paper: ~10")
+    c.set_yticks(np.arange(len(values)), labels, fontsize=7)
+    c.set_xlabel("relaxation depth below the top surface (90 % of the bulk excess)")
+    c.legend(frameon=False, fontsize=7)
+    c.set_title("(c) rescaling and top surface")
     return fig

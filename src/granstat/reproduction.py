@@ -15,6 +15,11 @@ from . import summary, theory
 from .analysis import EnsembleMeasurement
 from .qmodel import QModelResult
 
+FIG12_RUNS = ("fig12_inj", "fig12_noinj", "fig12_2d_inj", "fig12_2d_noinj")
+"""The q-model runs of Fig. 12: 3D and 2D, with and without injection (config key qmodel.fig12, fig12_2d)."""
+QMODEL_RUNS = ("fig10",) + FIG12_RUNS
+"""Every q-model run of the workflow (results/qmodel/<run>.h5)."""
+
 TABLE_I_INPUTS = {  # deformation (%): (gamma, rho0, rho1), Table I of the paper (from Ref. [rubber])
     25: (2.4, 0.23, 0.58), 30: (2.6, 0.21, 0.26), 37: (2.8, 0.14, 0.18), 45: (3.8, 0.00, 0.05)}
 TABLE_II_ZERO_CELLS = [(0, 0), (0, 1), (0, 3), (0, 4), (1, 0), (2, 0), (3, 0), (3, 4), (4, 0), (4, 3), (4, 4)]
@@ -252,6 +257,10 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
     rho, err = summary.rho_nc(crys, "bottom")
     for k in (1, 2):
         put(f"rho_crystal_bottom_{k}", (rho[k], err[k]), f"n_c rule '{crys.config.nc_rule_bottom}'")
+    rho, err = summary.rho_deep(crys)
+    lo, hi = crys.config.deep_region
+    for k in (1, 2):
+        put(f"rho_crystal_deep_{k}", (rho[k], err[k]), f"{lo:g} <= h < {hi:g}, n_c rule '{crys.config.nc_rule_bulk}'")
     t1 = table_one()
     alphas = []
     for _, row in t1.iterrows():
@@ -284,10 +293,15 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
     prof = summary.slice_profile(amor)
     k = summary.top_slice(amor)
     put("top_w2", (prof["w2"][k], prof["w2_err"][k]), f"slice {k} <= h < {k + 1} (topmost with >= half the bulk count)")
+    kt = k + 1 if k + 1 < prof["w2"].size and np.isfinite(prof["w2"][k + 1]) else k
+    put("top_w2_topmost", (prof["w2"][kt], prof["w2_err"][kt]),
+        f"slice {kt} <= h < {kt + 1}, the topmost occupied one ({prof['count'][kt]:.1f} particles per realization)")
     for key in ("w2", "f2"):
         alt = ", ".join(f"{f:g}: {summary.relaxation_depth(amor, key, f).value:.1f}" for f in (0.8, 0.95, 0.99))
         put(f"relax_depth_{key}", summary.relaxation_depth(amor, key),
             f"scan down from the top surface; other fractions of the bulk excess {alt}")
+        put(f"relax_depth_{key}_99", summary.relaxation_depth(amor, key, 0.99),
+            "scan down from the top surface to 99 % of the bulk excess")
     q3n, q3i, q2n, q2i = q["fig12_noinj"], q["fig12_inj"], q["fig12_2d_noinj"], q["fig12_2d_inj"]
     w2, err = q3n.w2_mean()
     deep = slice(int(0.9 * w2.size), None)
@@ -297,6 +311,9 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
     t10 = min(10, w2i.size - 1)
     put("q_dev10_rel", (abs(w2i[t10] - 4 / 3) / (4 / 3), erri[t10] * 0.75), f"layer t = {t10}")
     put("q_dev10_inj", ((4 / 3 - w2i[t10]) / (1 / 3), erri[t10] * 3), f"layer t = {t10}")
+    width = 1.0 - np.sqrt(max(w2i[t10] - 1.0, 0.0) / (1.0 / 3.0))  # relative to the width sqrt(<w^2> - 1)
+    width_err = 0.5 * erri[t10] / np.sqrt(max(w2i[t10] - 1.0, 1e-12) / (1.0 / 3.0)) / (1.0 / 3.0)
+    put("q_dev10_width", (width, width_err), f"layer t = {t10}: 1 - sqrt((<w^2> - 1) / (1/3))")
     w2d, errd = q2i.w2_mean()
     put("q_dev10_rel_2d", (abs(w2d[t10] - 1.5) / 1.5, errd[t10] / 1.5), f"layer t = {t10}")
     fits = qmodel_fits(q)
@@ -307,6 +324,9 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
         if np.isfinite(row["mapping_prediction"]):
             note += f"; Eq. (mapping1) summed exactly gives {row['mapping_prediction']:.3f} there"
         put(key, (row["value"], row["err"]), note)
+        if key == "q_exp_2d_inj":  # the finite-window fit scored against the finite-t prediction, too
+            put("q_exp_2d_inj_finite_t", (row["value"] - row["mapping_prediction"], row["err"]),
+                f"fitted exponent minus Eq. (mapping1) summed over the same window ({row['mapping_prediction']:.3f})")
     for region in ("bulk", "bottom"):
         c = summary.tails_check(amor, region)
         ratio = c["gamma"].value / c["alpha_mean_nc"].value
@@ -360,6 +380,22 @@ def printed_precision(value: float) -> float:
     return 0.5 * 10.0 ** (-decimals)
 
 
+SOURCES = {"simulation": "numbers that depend on the packing simulations",
+           "qmodel": "the q-model's numbers",
+           "arithmetic": "Table I arithmetic: the paper's own printed inputs recomputed"}
+"""What a reproduced number depends on (the ``source`` of each entry of config/paper_values.yaml)."""
+
+
+def headline_counts(df: pd.DataFrame) -> str:
+    """'a of b agree' for each source separately: mixing them would count exact arithmetic and the
+    q-model together with the simulations."""
+    parts = []
+    for source, text in SOURCES.items():
+        sel = df["source"] == source
+        parts.append(f"{text}: {int(df.loc[sel, 'agrees'].sum())} of {int(sel.sum())} agree")
+    return "; ".join(parts)
+
+
 def comparison_table(paper_values: list[dict], reproduced: dict[str, tuple[float, float, str]]) -> pd.DataFrame:
     """One row per paper number: quantity, paper value and its stated precision, reproduced
     value, standard error, and the deviation in units of sqrt(std_error^2 + precision^2);
@@ -374,9 +410,12 @@ def comparison_table(paper_values: list[dict], reproduced: dict[str, tuple[float
         prec = float(item.get("precision", printed_precision(paper)))
         scale = np.hypot(err if np.isfinite(err) else 0.0, prec)
         dev = (val - paper) / scale if scale > 0 else np.nan
-        rows.append({"key": key, "quantity": item["quantity"], "where": item["where"], "paper": paper,
-                     "paper_precision": prec, "reproduced": val, "std_error": err, "deviation_sigma": dev,
-                     "agrees": bool(np.isfinite(dev) and abs(dev) <= 2.0), "method": note})
+        source = item.get("source", "simulation")
+        if source not in SOURCES:
+            raise KeyError(f"paper_values.yaml: key {key!r}: unknown source {source!r} (one of {', '.join(SOURCES)})")
+        rows.append({"key": key, "quantity": item["quantity"], "where": item["where"], "source": source,
+                     "paper": paper, "paper_precision": prec, "reproduced": val, "std_error": err,
+                     "deviation_sigma": dev, "agrees": bool(np.isfinite(dev) and abs(dev) <= 2.0), "method": note})
     return pd.DataFrame(rows)
 
 
@@ -420,16 +459,16 @@ def compare_measurements(a: EnsembleMeasurement, b: EnsembleMeasurement) -> pd.D
 
 def to_markdown(df: pd.DataFrame) -> str:
     """A plain Markdown rendering (no optional dependencies)."""
-    cols = ["quantity", "where", "paper", "± stated", "reproduced", "std_error", "deviation", "agrees"]
-    n_agree = int(df["agrees"].sum())
-    lines = [f"{n_agree} of {len(df)} numbers agree within two combined uncertainties "
+    cols = ["quantity", "where", "source", "paper", "± stated", "reproduced", "std_error", "deviation", "agrees",
+            "explained by"]
+    lines = [headline_counts(df) + " -- within two combined uncertainties "
              "(deviation = (reproduced - paper) / sqrt(std_error^2 + stated precision^2)).", "",
              "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for _, r in df.iterrows():
-        cells = [str(r["quantity"]), str(r["where"]), f"{r['paper']:.4g}", f"{r['paper_precision']:.2g}",
+        cells = [str(r["quantity"]), str(r["where"]), str(r["source"]), f"{r['paper']:.4g}", f"{r['paper_precision']:.2g}",
                  f"{r['reproduced']:.4g}", f"{r['std_error']:.2g}" if np.isfinite(r["std_error"]) else "-",
                  f"{r['deviation_sigma']:+.1f}" if np.isfinite(r["deviation_sigma"]) else "-",
-                 "yes" if r["agrees"] else "**no**"]
+                 "yes" if r["agrees"] else "**no**", str(r.get("explained_by", ""))]
         lines.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -475,3 +514,114 @@ def crosscheck(a: EnsembleMeasurement, b: EnsembleMeasurement, seconds_per_packi
                      f"{name}_err": float(t.std(ddof=1) / np.sqrt(t.size)) if t.size > 1 else np.nan,
                      "z": np.nan, "packings": m.realizations})
     return pd.DataFrame(rows)
+
+
+def depth_profiles(measurements: dict[str, EnsembleMeasurement]) -> pd.DataFrame:
+    """rho_{n_c}(h) and <n_c + n_b>(h) of every ensemble (:func:`granstat.summary.depth_profile`),
+    one row per (ensemble, height bin)."""
+    rows = []
+    for ens, m in measurements.items():
+        p = summary.depth_profile(m)
+        for b in range(p["h_lo"].size):
+            row = {"ensemble": ens, "h_lo": p["h_lo"][b], "h_hi": p["h_hi"][b], "particles": p["particles"][b]}
+            for k in range(p["rho"].shape[1]):
+                row[f"rho_{k}"] = p["rho"][b, k]
+                row[f"rho_{k}_err"] = p["rho_err"][b, k]
+            row["coordination"] = p["coordination"][b]
+            row["coordination_err"] = p["coordination_err"][b]
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def softness_comparison(paper_values: list[dict], ms: dict[str, EnsembleMeasurement],
+                        q: dict[str, QModelResult]) -> pd.DataFrame:
+    """Sec. II-A ("harder particles gave similar results"): every simulation number of the
+    comparison table for the paper's softness (``ms['amorphous']``, ``ms['crystalline']``)
+    against harder particles (``ms['amorphous_hard']``, ``ms['crystalline_hard']``), with
+    ``z = (hard - soft) / sqrt(err_soft^2 + err_hard^2)`` (:func:`compare_runs`), each beside
+    the paper's value; then the chi2/dof of the main distributions (:func:`compare_measurements`)."""
+    soft = comparison_table(paper_values, reproduced_values(ms["amorphous"], ms["crystalline"], q))
+    hard = comparison_table(paper_values, reproduced_values(ms["amorphous_hard"], ms["crystalline_hard"], q))
+    sim = soft["source"] == "simulation"
+    df = compare_runs(soft[sim], hard[hard["source"] == "simulation"]).rename(
+        columns={"a": "soft", "err_a": "soft_err", "b": "hard", "err_b": "hard_err"})
+    df = df.merge(soft[["key", "paper"]], on="key")
+    df["statistic"] = "value"
+    rows = [df[["key", "quantity", "statistic", "paper", "soft", "soft_err", "hard", "hard_err", "z"]]]
+    for ens in ("amorphous", "crystalline"):
+        for r in compare_measurements(ms[ens], ms[f"{ens}_hard"]).itertuples():
+            if r.statistic == "chi2/dof":
+                rows.append(pd.DataFrame([{"key": f"{ens}_{r.quantity}", "quantity": f"{ens} {r.quantity}",
+                                           "statistic": f"chi2/dof ({r.dof} bins)", "z": np.nan,
+                                           "chi2_per_dof": float(r.value)}]))
+    return pd.concat(rows, ignore_index=True)
+
+
+def sensitivity_readings(amor: EnsembleMeasurement, crys: EnsembleMeasurement) -> pd.DataFrame:
+    """The paper numbers that hang on a definition its missing footnotes leave open, under every
+    reading granstat measures: the intralayer rule (angles and topological; bottom rho_{n_c} and
+    the crystal's bulk rho_{n_c}), slice rescaling per realization or over the ensemble (second
+    moments and relaxation depths), and the top surface as column-mean or maximum (top surface and
+    relaxation depths).  One row per (paper key, definition, reading); ``default`` marks the
+    reading the comparison table uses."""
+    rows = []
+
+    def add(key, definition, reading, v: summary.Value, default):
+        rows.append({"key": key, "definition": definition, "reading": reading, "value": v.value, "std_error": v.err,
+                     "default": bool(default)})
+
+    for ens, m, region, keys in (("amorphous", amor, "bottom", {k: f"rho_bottom_{k}" for k in range(4)}),
+                                 ("crystalline", crys, "bulk", {1: "rho_crystal_1", 2: "rho_crystal_2"})):
+        configured = m.config.nc_rule_bulk if region == "bulk" else m.config.nc_rule_bottom
+        for rule in m.config.rule_variants:
+            rho, err = summary.rho_nc(m, region, rule)
+            default = m.config.variant_index(rule) == m.config.variant_index(configured)
+            for k, key in keys.items():
+                add(key, "intralayer rule", rule, summary.Value(float(rho[k]), float(err[k])), default)
+    for rescaling in summary.RESCALINGS:
+        default = rescaling == "realization"
+        add("f2_bulk", "slice rescaling", rescaling, summary.bulk_value(amor, "f2", rescaling), default)
+        add("w2_bulk", "slice rescaling", rescaling, summary.bulk_value(amor, "w2", rescaling), default)
+        prof = summary.slice_profile(amor, rescaling)
+        k = summary.top_slice(amor)
+        add("top_w2", "slice rescaling", rescaling, summary.Value(float(prof["w2"][k]), float(prof["w2_err"][k])), default)
+        for key in ("w2", "f2"):
+            add(f"relax_depth_{key}", "slice rescaling", rescaling, summary.relaxation_depth(amor, key, 0.9, rescaling),
+                default)
+    for top in summary.TOP_SURFACES:
+        default = top == "column-mean"
+        add("top_surface", "top surface", top, summary.top_surface(amor, top), default)
+        for key in ("w2", "f2"):
+            add(f"relax_depth_{key}", "top surface", top, summary.relaxation_depth(amor, key, 0.9, top_definition=top),
+                default)
+    return pd.DataFrame(rows)
+
+
+def explain(comparison: pd.DataFrame, readings: pd.DataFrame) -> pd.DataFrame:
+    """Adds ``explained_by`` to a comparison table: for a number that does not agree, the first
+    other reading that does -- a definition of :func:`sensitivity_readings`, or another row of the
+    table that reads the same statement differently (key ``<key>_<suffix>``: a second reading, or
+    the finite-depth prediction) -- and 'unexplained' where none does.  Agreement as in
+    :func:`comparison_table`: within two combined uncertainties."""
+    out = comparison.copy()
+    by_key = comparison.set_index("key")
+    explained = []
+    for r in comparison.itertuples():
+        if r.agrees:
+            explained.append("")
+            continue
+        found = "unexplained"
+        scale = lambda err: np.hypot(err if np.isfinite(err) else 0.0, r.paper_precision)  # noqa: E731
+        for a in readings[(readings["key"] == r.key) & ~readings["default"]].itertuples():
+            s = scale(a.std_error)
+            if s > 0 and abs(a.value - r.paper) <= 2 * s:
+                found = f"{a.definition}: {a.reading} gives {a.value:.4g}"
+                break
+        if found == "unexplained":
+            for k2, alt in by_key.iterrows():
+                if k2.startswith(r.key + "_") and alt["agrees"]:
+                    found = f"another reading agrees: {alt['quantity']} ({alt['reproduced']:.4g})"
+                    break
+        explained.append(found)
+    out["explained_by"] = explained
+    return out

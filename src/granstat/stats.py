@@ -95,6 +95,13 @@ class Histogram:
         return Histogram(self.edges, self.counts.reshape(-1, nb).sum(axis=0), self.total_sq.copy(),
                          np.int64(self.outside.sum()), self.realizations, self.total_sq.copy())
 
+    def group(self, g: int) -> Histogram:
+        """The histogram of sub-population ``g`` alone (first axis of a grouped histogram)."""
+        if self.counts.ndim == 1:
+            raise ValueError("an ungrouped histogram has no sub-populations")
+        return Histogram(self.edges, self.counts[g].copy(), self.counts_sq[g].copy(), np.int64(self.outside[g]),
+                         self.realizations, self.counts_sq[g].copy())
+
     def total(self) -> np.ndarray:
         """Number of samples per sub-population (inside and outside the range)."""
         return self.counts.sum(axis=-1) + self.outside

@@ -114,23 +114,60 @@ def peak_position(m: EnsembleMeasurement, name: str, lo: float = 0.2, hi: float 
     return Value(float(peak), float(np.sqrt(grad @ cov @ grad)))
 
 
-def slice_profile(m: EnsembleMeasurement) -> dict[str, np.ndarray]:
-    """<w^2>(h) and <f^2>(h) per 1-d slice (Fig. 11), slice centres and mean particle counts."""
-    w2, w2e = m.data["slice_w2"].mean()
-    f2, f2e = m.data["slice_f2"].mean()
+RESCALINGS = ("realization", "ensemble")
+"""How forces and weights are rescaled within a slice (Sec. II-B; the paper's words allow both):
+by the slice's mean in each realization (granstat's default), or over the whole ensemble."""
+
+
+def slice_profile(m: EnsembleMeasurement, rescaling: str = "realization") -> dict[str, np.ndarray]:
+    """<w^2>(h) and <f^2>(h) per 1-d slice (Fig. 11), slice centres and mean particle counts.
+    ``rescaling="ensemble"`` divides by the slice's mean over all realizations: then
+    <x^2> = <X^2>_slice / <X>_slice^2 over the pooled samples, with a jackknife error over
+    realizations."""
     cnt, _ = m.data["slice_particles"].mean()
+    if rescaling == "realization":
+        w2, w2e = m.data["slice_w2"].mean()
+        f2, f2e = m.data["slice_f2"].mean()
+    elif rescaling == "ensemble":
+        (w2, w2e), (f2, f2e) = (_pooled_second_moment(m.data[k]) for k in ("slice_raw_w", "slice_raw_f"))
+    else:
+        raise ValueError(f"unknown rescaling {rescaling!r}; choose one of {RESCALINGS}")
     h = np.arange(w2.size) + 0.5
     return {"h": h, "w2": w2, "w2_err": w2e, "f2": f2, "f2_err": f2e, "count": cnt}
 
 
-def top_surface(m: EnsembleMeasurement) -> Value:
-    v, e = m.data["top_surface"].mean()
+def _pooled_second_moment(raw) -> tuple[np.ndarray, np.ndarray]:
+    """<X^2>/<X>^2 per slice over the pooled samples of all realizations, jackknife error."""
+    order = np.argsort(raw.index, kind="stable")
+    v = raw.values[order]  # (realizations, 3, slices): count, sum, sum of squares
+    tot = v.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        full = tot[2] * tot[0] / tot[1] ** 2
+        r = v.shape[0]
+        if r < 2:
+            return full, np.full_like(full, np.nan)
+        loo = (tot[None] - v)
+        jk = loo[:, 2] * loo[:, 0] / loo[:, 1] ** 2
+        err = np.sqrt((r - 1) / r * np.nansum((jk - jk.mean(axis=0)) ** 2, axis=0))
+    full = np.where(tot[0] > 0, full, np.nan)
+    return full, np.where(tot[0] > 0, err, np.nan)
+
+
+TOP_SURFACES = ("column-mean", "maximum")
+"""Definitions of the top surface (the paper puts it "near h = 46" without saying how): the mean
+over 1-d columns of the highest particle centre (granstat's default), or the highest centre."""
+
+
+def top_surface(m: EnsembleMeasurement, definition: str = "column-mean") -> Value:
+    if definition not in TOP_SURFACES:
+        raise ValueError(f"unknown top-surface definition {definition!r}; choose one of {TOP_SURFACES}")
+    v, e = m.data["top_surface" if definition == "column-mean" else "top_surface_max"].mean()
     return Value(float(v[0]), float(e[0]))
 
 
-def bulk_value(m: EnsembleMeasurement, key: str) -> Value:
+def bulk_value(m: EnsembleMeasurement, key: str, rescaling: str = "realization") -> Value:
     """Mean of a slice profile over the bulk slices, error from the slices' errors."""
-    prof = slice_profile(m)
+    prof = slice_profile(m, rescaling)
     lo, hi = m.config.bulk
     sel = (prof["h"] > lo) & (prof["h"] < hi) & np.isfinite(prof[key])
     return Value(float(np.mean(prof[key][sel])), float(np.sqrt(np.sum(prof[key + "_err"][sel] ** 2)) / sel.sum()))
@@ -145,13 +182,14 @@ def top_slice(m: EnsembleMeasurement) -> int:
     return int(full.max())
 
 
-def relaxation_depth(m: EnsembleMeasurement, key: str, fraction: float = 0.9) -> Value:
+def relaxation_depth(m: EnsembleMeasurement, key: str, fraction: float = 0.9, rescaling: str = "realization",
+                     top_definition: str = "column-mean") -> Value:
     """Depth below the top surface where <x^2>(h) - 1 first reaches ``fraction`` of
     its bulk value, scanning down from the top (Sec. VII-A: "approximately 10
     particle diameters").  Error: the top surface's scatter plus half a slice."""
-    prof = slice_profile(m)
-    bulk = bulk_value(m, key).value
-    top = top_surface(m)
+    prof = slice_profile(m, rescaling)
+    bulk = bulk_value(m, key, rescaling).value
+    top = top_surface(m, top_definition)
     k = top_slice(m)
     target = 1.0 + fraction * (bulk - 1.0)
     for j in range(k, -1, -1):
@@ -220,3 +258,54 @@ def paper_numbers(m: EnsembleMeasurement, kmax: int = 4) -> dict[str, tuple[np.n
                     ("pf_peak", peak_position(m, "f_bulk"))):
         out[name] = (np.array(v.value), np.array(v.err))
     return out
+
+
+def log_binned(t: np.ndarray, y: np.ndarray, err: np.ndarray, per_decade: int = 10
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Averages of ``y`` in logarithmic bins of ``t`` (``per_decade`` per decade): bin-mean
+    t, mean y and its error ``sqrt(sum err^2) / count`` (the per-point errors of a q-model
+    depth profile are independent between layers only approximately; this is the error of
+    the mean if they were)."""
+    t, y, err = (np.asarray(a, float) for a in (t, y, err))
+    ok = (t > 0) & np.isfinite(y)
+    t, y, err = t[ok], y[ok], err[ok]
+    lo = np.floor(np.log10(t.min()) * per_decade) / per_decade
+    hi = np.ceil(np.log10(t.max()) * per_decade) / per_decade + 1.0 / per_decade
+    edges = np.logspace(lo, hi, int(round((hi - lo) * per_decade)) + 1)
+    k = np.digitize(t, edges) - 1
+    out_t, out_y, out_e = [], [], []
+    for b in np.unique(k):
+        sel = k == b
+        out_t.append(t[sel].mean())
+        out_y.append(y[sel].mean())
+        out_e.append(np.sqrt(np.sum(err[sel] ** 2)) / sel.sum())
+    return np.array(out_t), np.array(out_y), np.array(out_e)
+
+
+def depth_profile(m: EnsembleMeasurement, kmax: int = 4) -> dict[str, np.ndarray]:
+    """rho_{n_c}(h) (bulk n_c rule) and <n_c + n_b>(h) (every contact) in height bins of
+    ``analysis.depth_bin``, bottom particles excluded: ``h_lo, h_hi, particles`` (per
+    realization), ``rho`` and ``rho_err`` (bins, kmax + 1), ``coordination`` and its error.
+    Bins holding fewer than one particle per realization are NaN."""
+    edges = m.config.depth_edges
+    nc, ncnb = m.data["nc_depth"], m.data["ncnb_depth"]
+    nb = edges.size - 1
+    dens, err = nc.density()
+    count = nc.total() / max(nc.realizations, 1)
+    coord = np.full(nb, np.nan)
+    coord_err = np.full(nb, np.nan)
+    for g in range(nb):
+        if count[g] >= 1.0:
+            v = mean_from_hist(ncnb.group(g))
+            coord[g], coord_err[g] = v.value, v.err
+    rho, rho_err = dens[:, : kmax + 1].copy(), err[:, : kmax + 1].copy()
+    rho[count < 1.0] = np.nan
+    rho_err[count < 1.0] = np.nan
+    return {"h_lo": edges[:-1], "h_hi": edges[1:], "particles": count, "rho": rho, "rho_err": rho_err,
+            "coordination": coord, "coordination_err": coord_err}
+
+
+def rho_deep(m: EnsembleMeasurement) -> tuple[np.ndarray, np.ndarray]:
+    """rho_{n_c} (bulk n_c rule) in ``analysis.deep_region`` (default 1 <= h < 10, above the bottom layer)."""
+    dens, err = m.data["rho_deep"].density()
+    return dens[0], err[0]

@@ -34,6 +34,12 @@ MEAN_RADIUS: float = 0.5
 """Radius of the mean particle (the unit of length is its diameter)."""
 
 
+def minimum_image(dx: np.ndarray | float, width: float) -> np.ndarray | float:
+    """The periodic minimum image of an x separation: ``dx - width round(dx / width)``,
+    in ``[-width/2, width/2]`` (the box is periodic in x only)."""
+    return dx - width * np.round(dx / width)
+
+
 def mass_of_radius(radius: np.ndarray | float) -> np.ndarray | float:
     """Particle mass ``m = (2 r)^3`` (a mean particle has unit mass)."""
     return (2.0 * np.asarray(radius, dtype=np.float64)) ** 3

@@ -60,6 +60,9 @@ def _check_config(cfg):
             AnalysisConfig.from_dict(analysis_config(name, cfg))
         except ValueError as exc:
             raise ValueError(f"config 'analysis': {exc}") from None
+    for role, name in cfg.get("hard_particles", {}).items():
+        if name not in cfg["ensembles"]:
+            raise ValueError(f"config key 'hard_particles.{role}': no ensemble {name!r}")
     cc = cfg.get("crosscheck")
     if cc:
         for key in ("granstat", "lammps"):
@@ -146,7 +149,7 @@ _check_config(config)
 
 ENSEMBLES = list(config["ensembles"])
 
-QMODEL_RUNS = ["fig10", "fig12_inj", "fig12_noinj", "fig12_2d_inj", "fig12_2d_noinj"]
+from granstat.reproduction import FIG12_RUNS, QMODEL_RUNS  # the run names, defined once
 
 
 def qmodel_params(run):

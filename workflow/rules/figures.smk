@@ -18,7 +18,7 @@ FIGURES = {
     "fig09": ("fig09_pncnb", {"amorphous": MEAS["amorphous"]}),
     "fig10": ("fig10_qmodel_connectivity", {"fig10": "results/qmodel/fig10.h5"}),
     "fig11": ("fig11_second_moments", {"amorphous": MEAS["amorphous"]}),
-    "fig12": ("fig12_qmodel_relaxation", {r: f"results/qmodel/{r}.h5" for r in QMODEL_RUNS if r != "fig10"}),
+    "fig12": ("fig12_qmodel_relaxation", {r: f"results/qmodel/{r}.h5" for r in FIG12_RUNS}),
 }
 ALL_FIGURES = [p for name, _ in FIGURES.values() for p in figure_outputs(name)]
 

@@ -7,7 +7,9 @@ TABLES = {
     "comparison": ["results/tables/paper_comparison.csv", "results/tables/paper_comparison.md",
                    "results/tables/qmodel_relaxation.csv"],
     "analysis_tables": ["results/tables/nc_rule_sensitivity.csv", "results/tables/tail_rates.csv"],
+    "depth_profiles": ["results/tables/depth_profiles.csv"],
 }
+DEPTH_FIGURE = figure_outputs("depth_profiles")
 ALL_TABLES = [p for outs in TABLES.values() for p in outs]
 QMODEL_FILES = {r: f"results/qmodel/{r}.h5" for r in QMODEL_RUNS}
 
@@ -85,6 +87,76 @@ rule analysis_tables:
         CONDA_ENV
     script:
         "../scripts/tables.py"
+
+
+rule depth_profiles:
+    """rho_{n_c}(h) and <n_c + n_b>(h) of the paper's two ensembles (table and figure)."""
+    input:
+        **MEAS,
+    output:
+        report(TABLES["depth_profiles"][0], caption="../report/depth_profiles.rst", category="Tables"),
+        DEPTH_FIGURE,
+    params:
+        table="depth_profiles",
+    log:
+        "results/logs/tables/depth_profiles.log",
+    localrule: True
+    conda:
+        CONDA_ENV
+    script:
+        "../scripts/tables.py"
+
+
+SENSITIVITY = ["results/tables/sensitivity.csv", "results/tables/sensitivity.md"]
+SENSITIVITY_FIGURE = figure_outputs("sensitivity")
+
+
+rule sensitivity:
+    """The open definitions (intralayer rule, slice rescaling, top surface) and the paper numbers they move."""
+    input:
+        **MEAS,
+        paper_values="config/paper_values.yaml",
+    output:
+        report(SENSITIVITY[0], caption="../report/sensitivity.rst", category="Tables"),
+        SENSITIVITY[1],
+        SENSITIVITY_FIGURE,
+    params:
+        table="sensitivity",
+    log:
+        "results/logs/tables/sensitivity.log",
+    localrule: True
+    conda:
+        CONDA_ENV
+    script:
+        "../scripts/tables.py"
+
+
+HARD = ["results/tables/hard_particles.csv", "results/tables/hard_particles.md"]
+
+
+if "hard_particles" in config:
+
+    rule hard_particles:
+        """Sec. II-A: the paper's softness against harder particles (config key `hard_particles`)."""
+        input:
+            **MEAS,
+            amorphous_hard=lambda w: measurement(config["hard_particles"]["amorphous"]),
+            crystalline_hard=lambda w: measurement(config["hard_particles"]["crystalline"]),
+            paper_values="config/paper_values.yaml",
+            **QMODEL_FILES,
+        output:
+            report(HARD[0], caption="../report/hard_particles.rst", category="Tables"),
+            HARD[1],
+            figure_outputs("hard_particles"),
+        params:
+            table="hard_particles",
+        log:
+            "results/logs/tables/hard_particles.log",
+        localrule: True
+        conda:
+            CONDA_ENV
+        script:
+            "../scripts/tables.py"
 
 
 CROSSCHECK = ["results/tables/crosscheck.csv", "results/tables/crosscheck.md"]

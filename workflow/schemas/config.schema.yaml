@@ -31,6 +31,14 @@ properties:
     properties:
       amorphous: {type: string, description: "the amorphous packings (Secs. II-V); default 'amorphous'"}
       crystalline: {type: string, description: "the crystalline packings (Sec. IV-A); default 'crystalline'"}
+  hard_particles:
+    type: object
+    description: optional; the harder-particle ensembles compared with the paper's by the hard_particles target
+    additionalProperties: false
+    required: [amorphous, crystalline]
+    properties:
+      amorphous: {type: string, description: "the amorphous ensemble of harder particles"}
+      crystalline: {type: string, description: "the crystalline ensemble of harder particles"}
   crosscheck:
     type: object
     description: optional; the two ensembles of the same physics compared by the crosscheck target

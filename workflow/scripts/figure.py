@@ -31,7 +31,9 @@ with rule_log(snakemake) as log:
     elif name == "fig10":
         fig = plots.fig10(read_qmodel(inp["fig10"]))
     elif name == "fig12":
-        fig = plots.fig12(*(read_qmodel(inp[k]) for k in ("fig12_inj", "fig12_noinj", "fig12_2d_inj", "fig12_2d_noinj")))
+        from granstat.reproduction import FIG12_RUNS
+
+        fig = plots.fig12(*(read_qmodel(inp[k]) for k in FIG12_RUNS))
     else:
         fig = getattr(plots, name)(measurement("amorphous"))
     plots.save(fig, snakemake.output)

@@ -37,10 +37,10 @@ with rule_log(snakemake) as log:
         write(out[1], tex)
     elif table == "comparison":
         paper = yaml.safe_load(open(inp["paper_values"]))["values"]
-        q = {k: read_qmodel(inp[k]) for k in ("fig10", "fig12_inj", "fig12_noinj", "fig12_2d_inj", "fig12_2d_noinj")}
-        rep = reproduction.reproduced_values(EnsembleMeasurement.load(inp["amorphous"]),
-                                             EnsembleMeasurement.load(inp["crystalline"]), q)
-        df = reproduction.comparison_table(paper, rep)
+        q = {k: read_qmodel(inp[k]) for k in reproduction.QMODEL_RUNS}
+        amor, crys = EnsembleMeasurement.load(inp["amorphous"]), EnsembleMeasurement.load(inp["crystalline"])
+        rep = reproduction.reproduced_values(amor, crys, q)
+        df = reproduction.explain(reproduction.comparison_table(paper, rep), reproduction.sensitivity_readings(amor, crys))
         write(out[0], df.to_csv(index=False))
         write(out[1], "# Paper values versus this reproduction\n\n" + reproduction.to_markdown(df))
         write(out[2], reproduction.qmodel_fits(q).to_csv(index=False))
@@ -48,6 +48,35 @@ with rule_log(snakemake) as log:
         ms = {k: EnsembleMeasurement.load(inp[k]) for k in ("amorphous", "crystalline")}
         write(out[0], reproduction.rule_sensitivity(ms).to_csv(index=False))
         write(out[1], reproduction.tail_rates(ms).to_csv(index=False))
+    elif table == "sensitivity":
+        from granstat import plots
+
+        amor, crys = EnsembleMeasurement.load(inp["amorphous"]), EnsembleMeasurement.load(inp["crystalline"])
+        paper = {v["key"]: v for v in yaml.safe_load(open(inp["paper_values"]))["values"]}
+        df = reproduction.sensitivity_readings(amor, crys)
+        df.insert(1, "paper", [paper[k]["value"] if k in paper else float("nan") for k in df["key"]])
+        write(out[0], df.to_csv(index=False))
+        write(out[1], "# The paper numbers under every reading of the definitions its footnotes leave open\n\n"
+              + reproduction.markdown_table(df))
+        plots.save(plots.sensitivity(amor, crys), out[2:])
+    elif table == "hard_particles":
+        from granstat import plots
+
+        paper = yaml.safe_load(open(inp["paper_values"]))["values"]
+        q = {k: read_qmodel(inp[k]) for k in reproduction.QMODEL_RUNS}
+        ms = {k: EnsembleMeasurement.load(inp[k]) for k in ("amorphous", "crystalline", "amorphous_hard",
+                                                              "crystalline_hard")}
+        df = reproduction.softness_comparison(paper, ms, q)
+        write(out[0], df.to_csv(index=False))
+        write(out[1], "# The paper's softness (deformation 1e-3) against harder particles\n\n"
+              + reproduction.markdown_table(df))
+        plots.save(plots.hard_particles(ms), out[2:])
+    elif table == "depth_profiles":
+        from granstat import plots
+
+        ms = {role: EnsembleMeasurement.load(inp[role]) for role in ("amorphous", "crystalline")}
+        write(out[0], reproduction.depth_profiles(ms).to_csv(index=False))
+        plots.save(plots.depth_profiles(ms), out[1:])
     elif table == "crosscheck":
         import numpy as np
 
