@@ -8,6 +8,9 @@
 # `source`: what the reproduced number depends on -- the packing simulations (default), the
 # q-model (`qmodel`), or only the paper's own printed inputs recomputed (`arithmetic`, Table I);
 # the comparison counts each separately.
+# `reading_of`: the entry reads the same statement of the paper as another key differently (a
+# second reading of its words, another region it leaves unstated, the finite-depth prediction);
+# a number that disagrees is "explained by" an agreeing reading of the same statement.
 values:
   - {key: max_overlap_bulk, value: 0.02, precision: 0.005, where: "Sec. II-B: deformations up to 2 %", quantity: "largest interparticle overlap / d (amorphous)"}
   - {key: pf_peak_bulk, value: 0.7, precision: 0.05, where: "Sec. II-B: small peak around f = 0.7", quantity: "position of the maximum of bulk P(f)"}
@@ -24,10 +27,10 @@ values:
   - {key: rho_bottom_3, value: 0.02, where: "Fig. 5 caption, Sec. III-B", quantity: "bottom rho_3 (amorphous, intralayer excluded)"}
   - {key: rho_crystal_1, value: 0.1, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_1, bulk 10 <= h < 30"}
   - {key: rho_crystal_2, value: 0.9, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_2, bulk 10 <= h < 30"}
-  - {key: rho_crystal_deep_1, value: 0.1, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_1, 1 <= h < 10 above the bottom layer"}
-  - {key: rho_crystal_deep_2, value: 0.9, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_2, 1 <= h < 10 above the bottom layer"}
-  - {key: rho_crystal_bottom_1, value: 0.1, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_1, bottom layer"}
-  - {key: rho_crystal_bottom_2, value: 0.9, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_2, bottom layer"}
+  - {key: rho_crystal_deep_1, value: 0.1, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_1, 1 <= h < 10 above the bottom layer", reading_of: rho_crystal_1}
+  - {key: rho_crystal_deep_2, value: 0.9, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_2, 1 <= h < 10 above the bottom layer", reading_of: rho_crystal_2}
+  - {key: rho_crystal_bottom_1, value: 0.1, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_1, bottom layer", reading_of: rho_crystal_1}
+  - {key: rho_crystal_bottom_2, value: 0.9, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_2, bottom layer", reading_of: rho_crystal_2}
   - {key: table1_25_nc_eq, value: 1.05, where: "Table I, 25 %", quantity: "<n_c>, rho_2 = rho_3", source: arithmetic}
   - {key: table1_25_alpha_eq, value: 2.29, where: "Table I, 25 %", quantity: "alpha-hat, rho_2 = rho_3", source: arithmetic}
   - {key: table1_25_nc_zero, value: 0.96, where: "Table I, 25 %", quantity: "<n_c>, rho_3 = 0", source: arithmetic}
@@ -71,20 +74,20 @@ values:
   - {key: q_rho_bottom_3, value: 0.34, where: "Fig. 10 caption (p = 0.9)", quantity: "q-model bottom rho_3", source: qmodel}
   - {key: top_surface, value: 46.0, precision: 1.0, where: "Sec. VII-A, Fig. 11 caption: around h = 46", quantity: "height of the top surface"}
   - {key: top_w2, value: 1.11, precision: 0.01, where: "Sec. VII-A: <w^2> ~ 1.11 at the top (polydispersity)", quantity: "<w^2> in the topmost full slice"}
-  - {key: top_w2_topmost, value: 1.11, precision: 0.01, where: "Sec. VII-A: <w^2> ~ 1.11 at the top (polydispersity)", quantity: "<w^2> in the topmost occupied slice (a second reading)"}
+  - {key: top_w2_topmost, value: 1.11, precision: 0.01, where: "Sec. VII-A: <w^2> ~ 1.11 at the top (polydispersity)", quantity: "<w^2> in the topmost occupied slice (a second reading)", reading_of: top_w2}
   - {key: relax_depth_w2, value: 10.0, precision: 2.0, where: "Sec. VII-A: bulk value at a depth of ~10 diameters", quantity: "depth where <w^2>-1 reaches 90 % of bulk"}
-  - {key: relax_depth_w2_99, value: 10.0, precision: 2.0, where: "Sec. VII-A: bulk value at a depth of ~10 diameters", quantity: "depth where <w^2>-1 reaches 99 % of bulk (a second reading)"}
+  - {key: relax_depth_w2_99, value: 10.0, precision: 2.0, where: "Sec. VII-A: bulk value at a depth of ~10 diameters", quantity: "depth where <w^2>-1 reaches 99 % of bulk (a second reading)", reading_of: relax_depth_w2}
   - {key: relax_depth_f2, value: 10.0, precision: 2.0, where: "Sec. VII-A: relaxation over ~10 layers", quantity: "depth where <f^2>-1 reaches 90 % of bulk"}
-  - {key: relax_depth_f2_99, value: 10.0, precision: 2.0, where: "Sec. VII-A: relaxation over ~10 layers", quantity: "depth where <f^2>-1 reaches 99 % of bulk (a second reading)"}
+  - {key: relax_depth_f2_99, value: 10.0, precision: 2.0, where: "Sec. VII-A: relaxation over ~10 layers", quantity: "depth where <f^2>-1 reaches 99 % of bulk (a second reading)", reading_of: relax_depth_f2}
   - {key: q_w2_3d, value: 1.3333, precision: 0, where: "Sec. VII-B: <w^2>^(inf) = 4/3 (fcc)", quantity: "3D q-model <w^2>, deepest 10 % of layers, no injection", source: qmodel}
   - {key: q_w2_2d, value: 1.5, precision: 0, where: "Eq. (qpw), N = 2: (n_c+1)/n_c", quantity: "2D q-model <w^2>, extrapolated t -> inf, no injection", source: qmodel}
   - {key: q_dev10_rel, value: 0.20, precision: 0.05, where: "Sec. VII-C: after 10 layers still ~20 % off", quantity: "|<w^2>^(10) - 4/3| / (4/3), 3D with injection (literal reading)", source: qmodel}
-  - {key: q_dev10_rel_2d, value: 0.20, precision: 0.05, where: "Sec. VII-C: after 10 layers still ~20 % off (model not stated)", quantity: "|<w^2>^(10) - 3/2| / (3/2), 2D N=2 with injection", source: qmodel}
-  - {key: q_dev10_inj, value: 0.20, precision: 0.05, where: "Sec. VII-C: after 10 layers still ~20 % off", quantity: "(4/3 - <w^2>^(10)) / (4/3 - 1), 3D with injection (relative to the fluctuation excess)", source: qmodel}
-  - {key: q_dev10_width, value: 0.20, precision: 0.05, where: "Sec. VII-C: after 10 layers still ~20 % off", quantity: "1 - sqrt((<w^2>^(10) - 1) / (1/3)), 3D with injection (relative to the width)", source: qmodel}
+  - {key: q_dev10_rel_2d, value: 0.20, precision: 0.05, where: "Sec. VII-C: after 10 layers still ~20 % off (model not stated)", quantity: "|<w^2>^(10) - 3/2| / (3/2), 2D N=2 with injection", source: qmodel, reading_of: q_dev10_rel}
+  - {key: q_dev10_inj, value: 0.20, precision: 0.05, where: "Sec. VII-C: after 10 layers still ~20 % off", quantity: "(4/3 - <w^2>^(10)) / (4/3 - 1), 3D with injection (relative to the fluctuation excess)", source: qmodel, reading_of: q_dev10_rel}
+  - {key: q_dev10_width, value: 0.20, precision: 0.05, where: "Sec. VII-C: after 10 layers still ~20 % off", quantity: "1 - sqrt((<w^2>^(10) - 1) / (1/3)), 3D with injection (relative to the width)", source: qmodel, reading_of: q_dev10_rel}
   - {key: q_exp_3d_noinj, value: 1.0, precision: 0, where: "Eq. (pwrelax), d = 3", quantity: "relaxation exponent of <w^2>, 3D, no injection", source: qmodel}
   - {key: q_exp_2d_noinj, value: 0.5, precision: 0, where: "Eq. (pwrelax), d = 2", quantity: "relaxation exponent of <w^2>, 2D, no injection", source: qmodel}
   - {key: q_exp_2d_inj, value: 0.5, precision: 0, where: "Eq. (mapping2), d = 2", quantity: "relaxation exponent of <w^2>, 2D, with injection", source: qmodel}
-  - {key: q_exp_2d_inj_finite_t, value: 0.0, precision: 0, where: "Eq. (mapping1), summed at the fit's finite t", quantity: "2D with injection: fitted exponent minus the finite-t prediction", source: qmodel}
+  - {key: q_exp_2d_inj_finite_t, value: 0.0, precision: 0, where: "Eq. (mapping1), summed at the fit's finite t", quantity: "2D with injection: fitted exponent minus the finite-t prediction", source: qmodel, reading_of: q_exp_2d_inj}
   - {key: pwtails_bulk, value: 1.0, precision: 0, where: "Eq. (pwtails): gamma = alpha <n_c>", quantity: "gamma / (alpha <n_c>), amorphous bulk"}
   - {key: pwtails_bottom, value: 1.0, precision: 0, where: "Eq. (pwtails): gamma = alpha <n_c>", quantity: "gamma / (alpha <n_c>), amorphous bottom"}

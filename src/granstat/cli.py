@@ -542,7 +542,7 @@ def build_parser() -> argparse.ArgumentParser:
                 "rate gamma of P(w) and the Table I row; each with its error, or 'not determined'.\n\n"
                 + INPUT_FORMAT_HELP)
     p.add_argument("file", help="CSV (or other delimited text) with one force per row")
-    p.add_argument("--column", default=None, help="column name, or 0-based index; required if several are numeric")
+    p.add_argument("--column", default=None, help="column name (without a header row: its 0-based index); required if several are numeric")
     p.add_argument("--sep", default=",", help="field separator, e.g. ';' or '\\t'")
     p.add_argument("--decimal", default=".", choices=(".", ","), help="decimal mark")
     p.add_argument("--bin-width", type=positive_float, default=0.05, help="histogram bin width (units of <F>)")

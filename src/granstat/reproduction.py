@@ -414,6 +414,7 @@ def comparison_table(paper_values: list[dict], reproduced: dict[str, tuple[float
         if source not in SOURCES:
             raise KeyError(f"paper_values.yaml: key {key!r}: unknown source {source!r} (one of {', '.join(SOURCES)})")
         rows.append({"key": key, "quantity": item["quantity"], "where": item["where"], "source": source,
+                     "reading_of": item.get("reading_of", key),
                      "paper": paper, "paper_precision": prec, "reproduced": val, "std_error": err,
                      "deviation_sigma": dev, "agrees": bool(np.isfinite(dev) and abs(dev) <= 2.0), "method": note})
     return pd.DataFrame(rows)
@@ -598,30 +599,27 @@ def sensitivity_readings(amor: EnsembleMeasurement, crys: EnsembleMeasurement) -
 
 
 def explain(comparison: pd.DataFrame, readings: pd.DataFrame) -> pd.DataFrame:
-    """Adds ``explained_by`` to a comparison table: for a number that does not agree, the first
-    other reading that does -- a definition of :func:`sensitivity_readings`, or another row of the
-    table that reads the same statement differently (key ``<key>_<suffix>``: a second reading, or
-    the finite-depth prediction) -- and 'unexplained' where none does.  Agreement as in
-    :func:`comparison_table`: within two combined uncertainties."""
+    """Adds ``explained_by`` to a comparison table: for a number that does not agree, every
+    other reading that does -- a definition of :func:`sensitivity_readings`, or another row that
+    reads the same statement of the paper (``reading_of`` in config/paper_values.yaml: a second
+    reading of its words, another region it leaves unstated, the finite-depth prediction) -- and
+    'unexplained' where none does.  Agreement as in :func:`comparison_table`: within two
+    combined uncertainties."""
     out = comparison.copy()
-    by_key = comparison.set_index("key")
     explained = []
     for r in comparison.itertuples():
         if r.agrees:
             explained.append("")
             continue
-        found = "unexplained"
-        scale = lambda err: np.hypot(err if np.isfinite(err) else 0.0, r.paper_precision)  # noqa: E731
+        found = []
         for a in readings[(readings["key"] == r.key) & ~readings["default"]].itertuples():
-            s = scale(a.std_error)
-            if s > 0 and abs(a.value - r.paper) <= 2 * s:
-                found = f"{a.definition}: {a.reading} gives {a.value:.4g}"
-                break
-        if found == "unexplained":
-            for k2, alt in by_key.iterrows():
-                if k2.startswith(r.key + "_") and alt["agrees"]:
-                    found = f"another reading agrees: {alt['quantity']} ({alt['reproduced']:.4g})"
-                    break
+            sc = np.hypot(a.std_error if np.isfinite(a.std_error) else 0.0, r.paper_precision)
+            if sc > 0 and abs(a.value - r.paper) <= 2 * sc:
+                found.append(f"{a.definition}: {a.reading} gives {a.value:.4g}")
+        same = comparison[(comparison["reading_of"] == r.reading_of) & (comparison["key"] != r.key)
+                          & comparison["agrees"]]
+        found += [f"another reading: {alt.quantity} gives {alt.reproduced:.4g}" for alt in same.itertuples()]
+        found = "; ".join(found) or "unexplained"
         explained.append(found)
     out["explained_by"] = explained
     return out
