@@ -134,7 +134,7 @@ def test_claim_targets_report_what_they_measure(ci_run):
     assert np.allclose(full[[f"rho_{k}" for k in range(5)]].sum(axis=1), 1.0, atol=0.01)
     assert np.all((full["coordination"] > 2) & (full["coordination"] < 6.5))
     sens = pd.read_csv(ci_run / "results/tables/sensitivity.csv")
-    assert set(sens["definition"]) == {"intralayer rule", "slice rescaling", "top surface"}
+    assert set(sens["definition"]) == {"intralayer rule", "slice rescaling", "top surface", "tail-fit window"}
     assert sens.groupby(["key", "definition"])["default"].sum().eq(1).all()  # one default reading each
     md = (ci_run / "results/tables/paper_comparison.md").read_text()
     assert "numbers that depend on the packing simulations:" in md and "the q-model's numbers:" in md

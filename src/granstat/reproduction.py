@@ -230,6 +230,15 @@ def _log_slope(q: QModelResult, limit: float, t_lo: int) -> summary.Value:
     return summary.Value(float(coef[0]), float(np.sqrt(cov[0, 0] * chi2)))
 
 
+def pwtails_ratio(m: EnsembleMeasurement, region: str, w_from: float | None = None,
+                  fz_from: float | None = None) -> summary.Value:
+    """gamma / (alpha <n_c>), Eq. (pwtails), with the tail fits starting at ``w_from`` and ``fz_from``."""
+    c = summary.tails_check(m, region, w_from, fz_from)
+    ratio = c["gamma"].value / c["alpha_mean_nc"].value
+    rel = np.hypot(c["gamma"].err / c["gamma"].value, c["alpha_mean_nc"].err / c["alpha_mean_nc"].value)
+    return summary.Value(float(ratio), float(abs(ratio) * rel))
+
+
 def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
                       q: dict[str, QModelResult]) -> dict[str, tuple[float, float, str]]:
     """key -> (reproduced value, standard error, how it was computed)."""
@@ -329,11 +338,11 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
                 f"fitted exponent minus Eq. (mapping1) summed over the same window ({row['mapping_prediction']:.3f})")
     for region in ("bulk", "bottom"):
         c = summary.tails_check(amor, region)
-        ratio = c["gamma"].value / c["alpha_mean_nc"].value
-        rel = np.hypot(c["gamma"].err / c["gamma"].value, c["alpha_mean_nc"].err / c["alpha_mean_nc"].value)
-        put(f"pwtails_{region}", (ratio, abs(ratio) * rel),
+        windows = [pwtails_ratio(amor, region, w, fz).value for w, fz in summary.TAIL_WINDOWS]
+        put(f"pwtails_{region}", pwtails_ratio(amor, region),
             f"gamma={c['gamma'].value:.3f}, alpha={c['alpha'].value:.3f}, <n_c>={c['mean_nc'].value:.3f}; "
-            f"corrected alpha*n_eff={c['alpha_n_eff'].value:.3f}")
+            f"corrected alpha*n_eff={c['alpha_n_eff'].value:.3f}; over the fit windows of the sensitivity "
+            f"table {np.nanmin(windows):.2f} to {np.nanmax(windows):.2f}")
     return out
 
 
@@ -589,6 +598,11 @@ def sensitivity_readings(amor: EnsembleMeasurement, crys: EnsembleMeasurement) -
         for key in ("w2", "f2"):
             add(f"relax_depth_{key}", "slice rescaling", rescaling, summary.relaxation_depth(amor, key, 0.9, rescaling),
                 default)
+    for w_from, fz_from in summary.TAIL_WINDOWS:
+        default = (w_from, fz_from) == (summary.TAIL_FROM["w"], summary.TAIL_FROM["fz"])
+        for region in ("bulk", "bottom"):
+            add(f"pwtails_{region}", "tail-fit window", f"w >= {w_from:g}, f_z >= {fz_from:g}",
+                pwtails_ratio(amor, region, w_from, fz_from), default)
     for top in summary.TOP_SURFACES:
         default = top == "column-mean"
         add("top_surface", "top surface", top, summary.top_surface(amor, top), default)

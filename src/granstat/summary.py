@@ -20,6 +20,9 @@ from .stats import Histogram, TailFit, fit_exponential_tail
 from .theory import pfz_from_pf
 
 TAIL_FROM = {"f": 1.5, "fz": 1.0, "w": 1.5}
+TAIL_WINDOWS = ((1.0, 0.5), (1.5, 1.0), (2.0, 1.5), (2.5, 2.0))
+"""(start of the P(w) fit, start of the P'(f_z) fit): the windows over which Eq. (pwtails) is read;
+the second is :data:`TAIL_FROM`."""
 """Lower end of the exponential tail fits (in units of the mean)."""
 
 
@@ -217,19 +220,21 @@ def coordination(m: EnsembleMeasurement) -> Value:
     return Value(float(v[0]), float(e[0]))
 
 
-def tails_check(m: EnsembleMeasurement, region: str) -> dict[str, Value]:
+def tails_check(m: EnsembleMeasurement, region: str, w_from: float | None = None,
+                fz_from: float | None = None) -> dict[str, Value]:
     """Eq. (pwtails): measured tail rate gamma of P(w) against alpha <n_c> and the
     corrected alpha sum_{n_c} rho_{n_c} <w>_{n_c} / <w>_1 (Sec. V-A).
 
     ``alpha`` is the tail rate of P'(f_z) with f_z in units of its own mean
     (f_z histograms are in units of <F>, so alpha = rate * <f_z>).  For the
-    bottom, P'(f_z) of the layer-to-layer forces is used."""
+    bottom, P'(f_z) of the layer-to-layer forces is used.  The fits start at
+    ``w_from`` and ``fz_from`` (default :data:`TAIL_FROM`)."""
     src = "bulk" if region == "bulk" else "l2l"
-    fz_fit = tail(m, f"fz_{src}")
+    fz_fit = tail(m, f"fz_{src}", fz_from)
     fz_mean, fz_mean_e = m.data[f"fz_mean_{src}"].mean()
     alpha = fz_fit.rate * fz_mean[0]
     alpha_err = float(np.hypot(fz_fit.rate_err * fz_mean[0], fz_fit.rate * fz_mean_e[0]))
-    w_fit = tail(m, f"w_{region}")
+    w_fit = tail(m, f"w_{region}", w_from)
     rho, rho_e = rho_nc(m, region)
     nc = np.arange(rho.size)
     mean_nc = float(np.sum(rho * nc))
