@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from granstat.analysis import EnsembleMeasurement
+from granstat.measurement import EnsembleMeasurement
 from granstat.engine import PackingParams
 from granstat.ensemble import pack_realizations
 
@@ -20,11 +20,11 @@ def main() -> None:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 10
     repeats = int(sys.argv[2]) if len(sys.argv) > 2 else 5
     packings = list(pack_realizations(PackingParams(), "bench-analysis", range(n)))
-    EnsembleMeasurement().compute(packings[:1])  # warm
+    EnsembleMeasurement().accumulate(packings[:1])  # warm
     per = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        m = EnsembleMeasurement().compute(packings)
+        m = EnsembleMeasurement().accumulate(packings)
         per.append((time.perf_counter() - t0) / n)
     t0 = time.perf_counter()
     m.merge(m)

@@ -24,7 +24,8 @@ import numpy as np
 import yaml
 
 from granstat import summary
-from granstat.analysis import AnalysisConfig, EnsembleMeasurement
+from granstat.analysis import AnalysisConfig
+from granstat.measurement import EnsembleMeasurement
 from granstat.engine import PackingError, PackingParams
 from granstat.ensemble import pack_realizations
 from granstat.reproduction import compare_measurements
@@ -61,7 +62,13 @@ def parse_variant(text: str) -> tuple[str, dict]:
         field = PackingParams.__dataclass_fields__.get(key)
         if field is None:
             raise SystemExit(f"compare_protocols: unknown PackingParams key {key!r} in {text!r}")
-        overrides[key] = type(getattr(PackingParams(), key))(float(value) if "." in value or "e" in value else int(value))
+        default = getattr(PackingParams(), key)
+        if isinstance(default, str):
+            overrides[key] = value
+        elif isinstance(default, bool):
+            overrides[key] = bool(int(value))
+        else:
+            overrides[key] = type(default)(float(value) if "." in value or "e" in value else int(value))
     return text, {"protocol": protocol, **overrides}
 
 
@@ -75,17 +82,17 @@ def measure(params: PackingParams, config: AnalysisConfig, n: int) -> tuple[Ense
         except PackingError as exc:
             print(f"  FAILED: {exc}", flush=True)
             continue
-        m.compute([(index, pk)])
+        m.accumulate([(index, pk)])
         info.append((pk.attrs["steps"], time.perf_counter() - t0))
     return m, info
 
 
 def report(name: str, m: EnsembleMeasurement, info: list, ref: EnsembleMeasurement | None) -> None:
-    coord, coord_e = m.data["coordination_bulk"].mean()
+    coord, coord_e = m.weights.coordination_bulk.mean()
     bulk, bulk_e = summary.rho_nc(m, "bulk")
     bottom, bottom_e = summary.rho_nc(m, "bottom")
-    c, f_dens, _ = summary.pdf(m, "f_bulk")
-    f2 = np.sum(f_dens * c**2 * m.data["f_bulk"].widths)
+    c, f_dens, _ = summary.pdf(m.forces.f_bulk)
+    f2 = np.sum(f_dens * c**2 * m.forces.f_bulk.widths)
     fmt = lambda v, e, k: " ".join(f"{a:.3f}({1000 * b:.0f})" for a, b in zip(v[:k], e[:k]))  # noqa: E731
     print(f"{name} ({len(info)} packings): median {np.median([s for s, _ in info]):.0f} steps, "
           f"{np.median([t for _, t in info]):.2f} s")

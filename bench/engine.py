@@ -1,15 +1,20 @@
-"""Packing-engine benchmark on the paper system (1180 particles, radii 0.4-0.6, width 24).
+"""Packing-engine benchmark on the paper system (the `amorphous` ensemble of config/config.yaml).
 
 Prints, on one thread:
   * numba compile time (first call, cache disabled for the measurement);
-  * MD throughput in particle-steps per second on the depositing gas;
-  * steps and wall time per static packing, median over SEEDS seeds, for `fire` and `md`;
-  * where LAMMPS (`lmp`, Debian package `lammps`) is installed: the same system in LAMMPS
-    (pair_style granular hertz + viscoelastic damping, fix wall/gran, fix enforce2d), its
-    throughput and the ratio to granstat, measured in the same run, and the per-packing wall
-    times scaled to the machine the targets were set on (LAMMPS as the yardstick).
+  * MD throughput in particle-steps per second on the falling gas (the deposit's first 20000
+    steps from the initial gas) and on a settled pile (a static packing, 20000 steps: where
+    contacts dominate), for granstat and -- where `lmp` (Debian package `lammps`) is installed --
+    for LAMMPS on the same state with the same force law, floor, time step and skin
+    (granstat.lammps.deck_header), both measured in this run, and their ratio;
+  * for each protocol, the median over SEEDS seeds of the steps per static packing, split into
+    the fall (until no particle falls faster than sqrt(2 g d)), the settling (MD after the fall)
+    and FIRE, and of the wall time, also scaled to the reference machine with LAMMPS as the
+    yardstick (the speed of a shared virtual machine drifts by 30-40 % from day to day).
 
-Usage: python bench/engine.py [SEEDS] [MD_SEEDS]
+Usage: python bench/engine.py [SEEDS] [MD_SEEDS] [key=value ...]
+(``key=value`` override granstat.engine.PackingParams, e.g. ``adaptive_dt=0 gas_spacing=1.25``;
+the defaults are those of the workflow's amorphous ensemble).
 """
 
 from __future__ import annotations
@@ -23,17 +28,21 @@ import time
 from pathlib import Path
 
 import numpy as np
+from compare_protocols import load_ensembles
 
-from granstat import units
 from granstat.engine import PackingError, PackingParams, initial_gas, make_packing, simulate
-
-PAPER = PackingParams(n=1180, r_min=0.4, r_max=0.6, width=24.0, deformation=1e-3)
+from granstat.lammps import deck_header, write_data
 
 LAMMPS_REFERENCE = 1.1e7
-"""LAMMPS particle-steps/s on this system on one core of the reference machine on which the
-performance targets in the README were set.  Wall times are also printed scaled to that speed, with LAMMPS, measured in the
-same run, as the yardstick: the speed of a shared virtual machine drifts by 30-40 % from day
-to day (LAMMPS itself measured 8.3e6 and 1.14e7 here on two days)."""
+"""LAMMPS particle-steps/s on the falling gas on one core of the reference machine on which the
+performance targets in the README were set (LAMMPS measured 8.3e6 and 1.14e7 here on two days)."""
+
+THROUGHPUT_STEPS = 20000
+
+
+def paper_params(overrides: dict) -> PackingParams:
+    geometry, _ = load_ensembles()["amorphous"]
+    return PackingParams(**{**geometry, **overrides})
 
 
 def compile_time() -> float:
@@ -42,109 +51,103 @@ def compile_time() -> float:
             "make_packing(PackingParams(n=20, width=5.0), 0); print(time.perf_counter()-t)")
     env = dict(os.environ, NUMBA_CACHE_DIR=tempfile.mkdtemp(prefix="nbcache-"))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
-    return float(out.stdout.strip())
+    return float(out.stdout.strip().splitlines()[-1])
 
 
-def md_throughput(steps: int = 20000) -> float:
-    """Particle-steps per second of plain MD on the paper system (deposition phase)."""
-    rng = np.random.default_rng(1)
-    pos, vel, r = initial_gas(PAPER, rng)
-    simulate(pos, vel, r, PAPER, 10)  # warm
+def states(params: PackingParams) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """(position, velocity, radius) of the falling gas and of a settled pile."""
+    pos, vel, r = initial_gas(params, np.random.default_rng(1))
+    pile = make_packing(params, 1)
+    return {"falling gas": (pos, vel, r), "settled pile": (pile.position, np.zeros_like(pile.position), pile.radius)}
+
+
+def granstat_throughput(params: PackingParams, state, steps: int = THROUGHPUT_STEPS) -> float:
+    pos, vel, r = state
+    simulate(pos, vel, r, params, 10)  # compiled and warm
     t0 = time.perf_counter()
-    simulate(pos, vel, r, PAPER, steps)
-    return PAPER.n * steps / (time.perf_counter() - t0)
+    simulate(pos, vel, r, params, steps)
+    return len(r) * steps / (time.perf_counter() - t0)
 
 
-def packings(protocol: str, seeds: int) -> tuple[float, float, int]:
-    params = PackingParams(**{**PAPER.to_dict(), "protocol": protocol})
-    steps, times, failed = [], [], 0
+def lammps_throughput(lmp: str, params: PackingParams, state, steps: int = THROUGHPUT_STEPS) -> float:
+    """Particle-steps/s of LAMMPS from the same state, with the same physics and step (minus its start-up,
+    measured with a 0-step run)."""
+    pos, vel, r = state
+    with tempfile.TemporaryDirectory() as tmp:
+        write_data(Path(tmp) / "state.data", pos, vel, r, params, "granstat benchmark state")
+
+        def run(n: int) -> float:
+            deck = Path(tmp) / f"in.{n}"
+            deck.write_text(deck_header(params, data="state.data") + f"thermo {max(n, 1)}\nrun {n}\n")
+            t0 = time.perf_counter()
+            subprocess.run([lmp, "-in", deck.name, "-log", "none", "-screen", "none"], cwd=tmp, check=True,
+                           env=dict(os.environ, OMP_NUM_THREADS="1"))
+            return time.perf_counter() - t0
+
+        start_up = run(0)
+        elapsed = run(steps) - start_up
+    return len(r) * steps / elapsed
+
+
+def packings(params: PackingParams, seeds: int) -> dict[str, float]:
+    rows, times, failed = [], [], 0
     for s in range(seeds):
         t0 = time.perf_counter()
         try:
             pk = make_packing(params, seed=1000 + s)
         except PackingError as exc:
-            print(f"    {protocol} seed {1000 + s}: {exc}", flush=True)
+            print(f"    {params.protocol} seed {1000 + s}: {exc}", flush=True)
             failed += 1
             continue
         times.append(time.perf_counter() - t0)
-        steps.append(pk.attrs["steps"])
-    return float(np.median(steps)) if steps else np.nan, float(np.median(times)) if times else np.nan, failed
+        a = pk.attrs
+        rows.append((a["steps"], a["fall_steps"], a["steps"] - a["fire_steps"] - a["fall_steps"], a["fire_steps"]))
+    med = np.median(np.array(rows), axis=0) if rows else np.full(4, np.nan)
+    return dict(steps=med[0], fall=med[1], settle=med[2], fire=med[3],
+                wall=float(np.median(times)) if times else np.nan, failed=failed)
 
 
-LAMMPS_INPUT = """\
-units lj
-dimension 2
-atom_style sphere
-boundary p f p
-comm_modify vel yes
-read_data {data}
-pair_style granular
-pair_coeff * * hertz {kn:.10g} {eta:.10g} damping viscoelastic tangential linear_nohistory 0.0 0.0
-fix grav all gravity 1.0 vector 0 -1 0
-fix nve all nve/sphere disc
-fix wall all wall/gran granular hertz {kn:.10g} {eta:.10g} damping viscoelastic tangential linear_nohistory 0.0 0.0 yplane 0.0 NULL
-fix 2d all enforce2d
-neighbor {skin} bin
-neigh_modify delay 0 every 1 check yes
-timestep {dt:.10g}
-thermo {steps}
-run {steps}
-"""
-
-
-def lammps_throughput(lmp: str, steps: int = 20000) -> float:
-    """Particle-steps per second of LAMMPS on the same deposition (same gas, dt, skin)."""
-    rng = np.random.default_rng(1)
-    pos, vel, r = initial_gas(PAPER, rng)
-    m = units.mass_of_radius(r)
-    with tempfile.TemporaryDirectory() as tmp:
-        data = Path(tmp) / "gas.data"
-        top = PAPER.gas_height * 2.0 + 50.0
-        lines = ["granstat gas", "", f"{PAPER.n} atoms", "1 atom types", "",
-                 f"0 {PAPER.width} xlo xhi", f"-1 {top} ylo yhi", "-0.5 0.5 zlo zhi", "", "Atoms # sphere", ""]
-        for i in range(PAPER.n):  # 2D LAMMPS: density is mass per area
-            lines.append(f"{i + 1} 1 {2 * r[i]:.12g} {m[i] / (np.pi * r[i] ** 2):.12g} {pos[i, 0]:.12g} {pos[i, 1]:.12g} 0")
-        lines += ["", "Velocities", ""]
-        lines += [f"{i + 1} {vel[i, 0]:.12g} {vel[i, 1]:.12g} 0 0 0 0" for i in range(PAPER.n)]
-        data.write_text("\n".join(lines) + "\n")
-        # F = k_N sqrt(R) delta^3/2 with k_N = 4E*/3; LAMMPS' viscoelastic damping is
-        # eta_n0 a m_eff, matched to granstat's k_n A a at the mean pair mass m_eff = 1/2
-        kn = 4.0 / 3.0 * PAPER.e_star
-        eta = kn * PAPER.damping_time / 0.5
-        inp = Path(tmp) / "in.granstat"
-        inp.write_text(LAMMPS_INPUT.format(data=data, kn=kn, eta=eta, skin=PAPER.skin, dt=PAPER.dt, steps=steps))
-        t0 = time.perf_counter()
-        subprocess.run([lmp, "-in", str(inp), "-log", "none", "-screen", "none"], cwd=tmp, check=True,
-                       env=dict(os.environ, OMP_NUM_THREADS="1"))
-        elapsed = time.perf_counter() - t0
-    return PAPER.n * steps / elapsed
+def parse_overrides(items: list[str]) -> dict:
+    out = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        default = getattr(PackingParams(), key, None)
+        if default is None or not value:
+            raise SystemExit(f"bench/engine.py: bad override {item!r} (key=value of PackingParams)")
+        out[key] = bool(int(value)) if isinstance(default, bool) else type(default)(float(value))
+    return out
 
 
 def main() -> None:
-    seeds = int(sys.argv[1]) if len(sys.argv) > 1 else 8
-    md_seeds = int(sys.argv[2]) if len(sys.argv) > 2 else seeds
-    print(f"paper system: N={PAPER.n}, radii {PAPER.r_min}-{PAPER.r_max}, width {PAPER.width}, "
-          f"dt={PAPER.dt:.4g}, FIRE dt_max={PAPER.fire_dt_max:.4g}")
+    numbers = [a for a in sys.argv[1:] if "=" not in a]
+    seeds = int(numbers[0]) if numbers else 8
+    md_seeds = int(numbers[1]) if len(numbers) > 1 else seeds
+    params = paper_params(parse_overrides([a for a in sys.argv[1:] if "=" in a]))
+    print(f"paper system: N={params.n}, radii {params.r_min}-{params.r_max}, width {params.width}, gas_spacing "
+          f"{params.gas_spacing}, fixed dt={params.dt:.4g}, adaptive dt: {params.adaptive_dt} (cap "
+          f"{params.dt_cap:.4g}), FIRE dt_max={params.fire_dt_max:.4g}")
     print(f"numba compile time (no cache): {compile_time():.1f} s")
-    ours = md_throughput()
-    print(f"granstat MD throughput, 1 thread: {ours:.3g} particle-steps/s")
     lmp = shutil.which("lmp") or shutil.which("lmp_serial")
-    theirs = None
-    if lmp:
-        theirs = lammps_throughput(lmp)
-        print(f"LAMMPS ({lmp}) same system, 1 process: {theirs:.3g} particle-steps/s; "
-              f"granstat / LAMMPS = {ours / theirs:.2f}")
-    else:
-        print("LAMMPS not installed (apt-get install lammps): no cross-check")
+    yardstick = None
+    for name, state in states(params).items():
+        ours = granstat_throughput(params, state)
+        line = f"{name}: granstat {ours:.3g} particle-steps/s (1 thread, fixed dt)"
+        if lmp:
+            theirs = lammps_throughput(lmp, params, state)
+            yardstick = yardstick or theirs
+            line += f"; LAMMPS {theirs:.3g}; granstat / LAMMPS = {ours / theirs:.2f}"
+        print(line, flush=True)
+    if not lmp:
+        print("LAMMPS not installed (apt-get install lammps): no yardstick")
     for protocol, n in (("fire", seeds), ("md", md_seeds)):
         if n == 0:
             continue
-        steps, wall, failed = packings(protocol, n)
-        print(f"protocol {protocol:>4}: median {steps:.0f} steps, {wall:.2f} s per static packing "
-              f"({n - failed}/{n} static)", flush=True)
-        if theirs:
-            print(f"    scaled to the reference machine (LAMMPS {LAMMPS_REFERENCE:.2g} particle-steps/s): "
-                  f"{wall * theirs / LAMMPS_REFERENCE:.2f} s", flush=True)
+        r = packings(PackingParams(**{**params.to_dict(), "protocol": protocol}), n)
+        print(f"protocol {protocol:>4}: median {r['steps']:.0f} steps (fall {r['fall']:.0f}, settle {r['settle']:.0f}, "
+              f"FIRE {r['fire']:.0f}), {r['wall']:.2f} s per static packing ({n - r['failed']}/{n} static)", flush=True)
+        if yardstick:
+            print(f"    scaled to the reference machine (LAMMPS {LAMMPS_REFERENCE:.2g} particle-steps/s on the "
+                  f"falling gas): {r['wall'] * yardstick / LAMMPS_REFERENCE:.2f} s", flush=True)
 
 
 if __name__ == "__main__":

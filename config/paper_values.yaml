@@ -29,6 +29,12 @@ values:
   - {key: rho_crystal_2, value: 0.9, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_2, bulk 10 <= h < 30"}
   - {key: rho_crystal_deep_1, value: 0.1, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_1, 1 <= h < 10 above the bottom layer", reading_of: rho_crystal_1}
   - {key: rho_crystal_deep_2, value: 0.9, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_2, 1 <= h < 10 above the bottom layer", reading_of: rho_crystal_2}
+  - {key: pf_crystal_vs_amorphous, value: 1.0, precision: 0.0, where: "Sec. IV-A: the crystal's P(f) indistinguishable from the amorphous one", quantity: "chi2/dof of crystal against amorphous bulk P(f), f < 4"}
+  - {key: pf_crystal_vs_amorphous_no_intralayer, value: 1.0, precision: 0.0, where: "Sec. IV-A (which contacts count is not stated)", quantity: "chi2/dof of crystal against amorphous bulk P(f), intralayer contacts excluded", reading_of: pf_crystal_vs_amorphous}
+  - {key: pf_crystal_vs_amorphous_deep, value: 1.0, precision: 0.0, where: "Sec. IV-A (region not stated)", quantity: "chi2/dof of crystal against amorphous P(f), 1 <= h < 10", reading_of: pf_crystal_vs_amorphous}
+  - {key: pf_crystal_vs_amorphous_deep_no_intralayer, value: 1.0, precision: 0.0, where: "Sec. IV-A (region and contacts not stated)", quantity: "chi2/dof of crystal against amorphous P(f), 1 <= h < 10, intralayer excluded", reading_of: pf_crystal_vs_amorphous}
+  - {key: pf_l2l_plateau, value: 1.0, precision: 0.1, where: "Sec. II-B: the peak becomes a plateau for the layer-to-layer forces", quantity: "layer-to-layer P(f): max on [0.3, 1.2] over the level on [0.1, 0.2]"}
+  - {key: pf_l2l_plateau_topological, value: 1.0, precision: 0.1, where: "Sec. II-B (the bottom rule is not stated)", quantity: "the same, layer-to-layer under the topological rule", reading_of: pf_l2l_plateau}
   - {key: rho_crystal_bottom_1, value: 0.1, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_1, bottom layer", reading_of: rho_crystal_1}
   - {key: rho_crystal_bottom_2, value: 0.9, precision: 0.05, where: "Sec. IV-A (region not stated)", quantity: "crystalline rho_2, bottom layer", reading_of: rho_crystal_2}
   - {key: table1_25_nc_eq, value: 1.05, where: "Table I, 25 %", quantity: "<n_c>, rho_2 = rho_3", source: arithmetic}

@@ -5,9 +5,10 @@ import numpy as np
 import pytest
 
 from granstat import units
-from granstat.analysis import AnalysisConfig, ContactNetwork, EnsembleMeasurement
+from granstat.analysis import AnalysisConfig, ContactNetwork
 from granstat.engine import Packing
-from granstat.stats import Histogram
+from granstat.measurement import EnsembleMeasurement
+from granstat.stats import Histogram, Samples
 from granstat.wallforces import estimate_from_wall_forces
 
 
@@ -129,25 +130,28 @@ def test_weights_from_above_equal_weights_from_below_in_engine_packings(small_pa
 def test_slice_rescaling_gives_unit_mean_in_every_slice(small_packings):
     """w = W / <W>_slice and f = F / <F>_slice: the mean is exactly 1 in every occupied slice
     of every realization, and the measured bulk P(w), P(f) and bottom P(w) have mean 1."""
-    from granstat.analysis import ContactNetwork, _slice_rescale
+    from granstat.analysis import ContactNetwork, slice_rescale
 
     for pk in small_packings:
         net = ContactNetwork().compute(pk)
         for values, heights in ((net.weights, pk.position[:, 1]), (net.force, net.contact_height)):
-            scaled, s = _slice_rescale(values, heights, 64)
+            scaled, s = slice_rescale(values, heights, 64)
             for k in np.unique(s):
                 assert scaled[s == k].mean() == pytest.approx(1.0, abs=1e-12)
-    m = EnsembleMeasurement(AnalysisConfig(bulk=(2.0, 8.0))).compute(small_packings)
-    for name in ("w_bulk", "f_bulk", "w_bottom"):
-        h = m.data[name].summed()
+    m = EnsembleMeasurement(AnalysisConfig(bulk=(2.0, 8.0))).accumulate(small_packings)
+    for name, hist in (("w_bulk", m.weights.w_bulk), ("f_bulk", m.forces.f_bulk), ("w_bottom", m.weights.w_bottom)):
+        h = hist.summed()
         mean = np.sum(h.counts * h.centers) / h.counts.sum()  # bin centres: exact to half a bin
         assert mean == pytest.approx(1.0, abs=0.5 * h.widths[0] + 0.01), name
 
 
 def _assert_same(a, b):
-    for k, v in a.data.items():
-        o = b.data[k]
-        if isinstance(v, np.ndarray):  # sample rows, e.g. (f, phi) pairs: compare whole rows, in any order
+    ra, rb = a.results(), b.results()
+    assert ra.keys() == rb.keys()
+    for k, v in ra.items():
+        o = rb[k]
+        if isinstance(v, Samples):  # sample rows, e.g. (f, phi) pairs: compare whole rows, in any order
+            v, o = v.rows, o.rows
             np.testing.assert_array_equal(v[np.lexsort(v.T[::-1])], o[np.lexsort(o.T[::-1])])
         elif isinstance(v, Histogram):
             np.testing.assert_array_equal(v.counts, o.counts)
@@ -163,9 +167,9 @@ def _assert_same(a, b):
 
 def test_merge_is_exact(small_packings, tmp_path):
     indexed = list(enumerate(small_packings))
-    whole = EnsembleMeasurement().compute(indexed)
-    a = EnsembleMeasurement().compute(indexed[:1])
-    b = EnsembleMeasurement().compute(indexed[1:])
+    whole = EnsembleMeasurement().accumulate(indexed)
+    a = EnsembleMeasurement().accumulate(indexed[:1])
+    b = EnsembleMeasurement().accumulate(indexed[1:])
     _assert_same(whole, a.merge(b))
     _assert_same(whole, b.merge(a))  # merge order does not matter either
     # and survives a save / load round trip

@@ -267,7 +267,8 @@ def test_analyse_prints_the_paper_numbers_of_any_packing_file(tmp_path, small_pa
     without any provenance: the same numbers, equal to the library's measurement."""
     import json
 
-    from granstat.analysis import AnalysisConfig, EnsembleMeasurement
+    from granstat.analysis import AnalysisConfig
+    from granstat.measurement import EnsembleMeasurement
     from granstat.io import write_packings
     from granstat.summary import paper_numbers
 
@@ -285,7 +286,7 @@ def test_analyse_prints_the_paper_numbers_of_any_packing_file(tmp_path, small_pa
         granstat("analyse", path, "--bulk", "2", "8", "--json", path.with_suffix(".json"), check_rc=0)
     a, b = (json.loads(p.with_suffix(".json").read_text()) for p in (v2, bare))
     assert a["realizations"] == 4 and abs(sum(a["rho_bulk"]["value"]) - 1) < 0.02
-    m = EnsembleMeasurement(AnalysisConfig(bulk=(2.0, 8.0))).compute(enumerate(small_packings))
+    m = EnsembleMeasurement(AnalysisConfig(bulk=(2.0, 8.0))).accumulate(enumerate(small_packings))
     direct = paper_numbers(m)
     for key in ("rho_bulk", "rho_bottom", "table2_pct", "coordination_bulk"):
         np.testing.assert_allclose(a[key]["value"], direct[key][0])

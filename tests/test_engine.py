@@ -168,3 +168,69 @@ def test_status_codes_are_named():
     from granstat.engine import Status
 
     assert Status(0) is Status.STATIC and Status.NB_OVERFLOW == 4
+
+
+def _sliding_grain(floor_damping: float):
+    """A grain resting on the floor (its own weight's overlap), sliding along it at v_x = 0.3."""
+    params = PackingParams(n=1, width=6.0, r_min=0.5, r_max=0.5, floor_damping=floor_damping)
+    pos = np.array([[3.0, 0.5 - params.deformation]])
+    vel = np.array([[0.3, 0.0]])
+    return params, simulate(pos, vel, np.array([0.5]), params, 20000)
+
+
+def test_the_frictionless_floor_keeps_a_sliding_grain_sliding():
+    _, (_, v) = _sliding_grain(0.0)
+    assert v[0, 0] == pytest.approx(0.3, rel=1e-12)  # the md protocol's zero mode
+
+
+def test_floor_damping_stops_a_sliding_grain_and_leaves_its_rest_state_alone():
+    params, (p, v) = _sliding_grain(1.0)
+    # v_x decays at the rate k_n delta^1/2 A / m = A (m g / delta) / m, ~15 per sqrt(d/g) here
+    assert abs(v[0, 0]) < 1e-6
+    # at rest the tangential damping is zero: the forces of any state at rest are unchanged
+    rest = np.array([[3.0, 0.5 - 0.8 * params.deformation], [4.2, 0.5 - params.deformation]])
+    damped = compute_forces(rest, np.zeros((2, 2)), np.array([0.5, 0.5]), params)
+    plain = compute_forces(rest, np.zeros((2, 2)), np.array([0.5, 0.5]),
+                           PackingParams(n=1, width=6.0, r_min=0.5, r_max=0.5))
+    np.testing.assert_array_equal(damped, plain)
+
+
+def test_the_adaptive_step_resolves_the_fastest_impact_and_saves_steps():
+    """The adaptive MD step follows the fastest relative speed in the Verlet list: a packing
+    takes fewer steps than at the fixed worst-case step and is as static."""
+    fixed = PackingParams(n=150, width=8.0, gas_spacing=2.0, adaptive_dt=False)
+    adaptive = PackingParams(n=150, width=8.0, gas_spacing=2.0, adaptive_dt=True)
+    a, b = make_packing(fixed, 5), make_packing(adaptive, 5)
+    assert b.attrs["steps"] < a.attrs["steps"]
+    assert net_force_residual(b).max() < adaptive.force_tol
+    assert adaptive.dt < adaptive.dt_cap  # the fixed step is the worst case; the cap bounds both
+    # the step at unit impact speed is the collision time over steps_per_collision
+    assert adaptive.collision_step(1.0) * np.sqrt(2 * adaptive.gas_height) ** -0.2 == pytest.approx(
+        adaptive.collision_step(np.sqrt(2 * adaptive.gas_height)), rel=1e-12)
+
+
+def test_kernel_state_is_named_and_reports_the_fall():
+    from granstat import kernels
+
+    state = kernels.new_state(1e-3, 0.1)
+    assert state.dtype == kernels.KERNEL_STATE and state[0]["steps"] == 0
+    pk = make_packing(PackingParams(n=150, width=8.0), 2)
+    assert 0 < pk.attrs["fall_steps"] < pk.attrs["steps"] - pk.attrs["fire_steps"]
+
+
+def test_the_random_gas_fills_its_box_without_overlaps_at_the_lattice_density():
+    from granstat.engine import initial_gas
+
+    params = PackingParams(gas="random", gas_spacing=3.0)
+    pos, vel, r = initial_gas(params, np.random.default_rng(4))
+    again, _, _ = initial_gas(params, np.random.default_rng(4))
+    np.testing.assert_array_equal(pos, again)
+    assert np.all((pos[:, 0] >= 0) & (pos[:, 0] < params.width))
+    assert pos[:, 1].min() >= params.r_max and pos[:, 1].max() <= params.gas_height
+    i, j = np.triu_indices(params.n, 1)
+    dx = units.minimum_image(pos[j, 0] - pos[i, 0], params.width)
+    assert np.all(np.hypot(dx, pos[j, 1] - pos[i, 1]) >= r[i] + r[j])
+    # uniform in height: a quarter of the grains in each quarter of the box
+    quarters = np.histogram(pos[:, 1], bins=4, range=(params.r_max, params.gas_height))[0]
+    assert np.all(np.abs(quarters - params.n / 4) < 4 * np.sqrt(params.n / 4))
+    assert abs(np.sum(units.mass_of_radius(r) * vel[:, 0])) < 1e-9

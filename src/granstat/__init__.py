@@ -6,16 +6,25 @@ Phys. Rev. E 70, 011301 (2004).
 
 Modules
 -------
-units      conventions (d = g = 1, m = (2r)^3, forces in mean weights) and Hertz law
-engine     numba MD of 2D Hertzian packings under gravity (Sec. II-A)
-ensemble   seeds and batches of realizations
-io         the ``granstat.packings`` HDF5 format and atomic writes
-analysis   forces, weights, n_c / n_b, slices, mergeable histograms (Secs. II-V)
-theory     analytic results: Eq. (pfzdiv), q-model distributions, Table I
-qmodel     the q-model with random connectivity and injection (Secs. VI-VII)
+units        conventions (d = g = 1, m = (2r)^3, forces in mean weights), Hertz law ufuncs
+kernels      numba stepping loop: named settings and state, Status codes
+engine       2D Hertzian packings under gravity (Sec. II-A): parameters, preparation, driver
+lammps       LAMMPS as a second engine for the same physics
+ensemble     seeds and batches of realizations
+io           the ``granstat.packings`` HDF5 format and atomic writes
+importers    LAMMPS dumps and CSV into ``granstat.packings``
+analysis     one packing's contact network: forces, weights, n_c / n_b (Secs. II-V)
+measurement  an ensemble's observables as mergeable accumulators
+stats        mergeable histograms, per-realization means, tail fits
+summary      the paper's numbers from a measurement
+theory       analytic results: Eq. (pfzdiv), q-model distributions, Table I
+qmodel       the q-model with random connectivity and injection (Secs. VI-VII)
+wallforces   what wall forces alone can tell (Sec. III-B, Table I)
+reproduction the comparison with the paper, its tables and readings
+plots        the figures
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 
 def warm_up() -> None:

@@ -335,7 +335,7 @@ def _json_default(value):
 def _cmd_compare_runs(args: argparse.Namespace) -> int:
     import pandas as pd
 
-    from .analysis import EnsembleMeasurement
+    from .measurement import EnsembleMeasurement
     from .reproduction import compare_measurements, compare_runs
 
     if args.output:
@@ -385,7 +385,8 @@ def _cmd_compare_runs(args: argparse.Namespace) -> int:
 def _cmd_analyse(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .analysis import AnalysisConfig, EnsembleMeasurement
+    from .analysis import AnalysisConfig
+    from .measurement import EnsembleMeasurement
     from .io import atomic_output, read_inventory, read_packings
     from .summary import paper_numbers
 
@@ -406,7 +407,7 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
     m = EnsembleMeasurement(config)
     progress = Progress(len(args.files))
     for k, path in enumerate(args.files, 1):
-        m.compute(read_packings(path))
+        m.accumulate(read_packings(path))
         progress(k, f"{path}: {m.realizations} realizations so far")
     numbers = paper_numbers(m)
     print(f"{m.realizations} packings from {len(args.files)} file(s); bulk {config.bulk[0]:g} <= h < "

@@ -13,7 +13,8 @@ Design
   forces); parameters are an immutable, validated :class:`PackingParams`.
 * The whole stepping loop -- velocity Verlet, Verlet neighbour list with a
   skin built from a cell list, static checks and FIRE -- is one numba kernel,
-  :func:`_run_kernel`, compiled without ``fastmath`` (it made runs
+  :func:`granstat.kernels.run`, with named settings and a named state
+  (:mod:`granstat.kernels`), compiled without ``fastmath`` (it made runs
   irreproducible) and single-threaded (one packing per core scales
   perfectly at this N).  Everything is deterministic given the seed.
 * Forces (per contact, with ``n`` the unit vector from ``i`` to ``j`` and
@@ -31,13 +32,22 @@ Design
   velocities of velocity Verlet.
 * Time step: ``dt = t_c / steps_per_collision`` where ``t_c`` is the Hertz
   collision time (:func:`granstat.units.hertz_collision_time`) of two
-  ``r_min`` grains meeting at the largest free-fall speed of the gas,
-  ``sqrt(2 g H_gas)`` -- the stiffest contacts of the run (impacts reach
-  ~9 % overlap at the paper's softness).  It is capped at 1/20 of the
+  ``r_min`` grains meeting at the impact speed ``v``, capped at 1/20 of the
   oscillation period of the stiffest *static* contact, two ``r_min`` grains at
   the bottom carrying ``4 N <m> g / width`` (about 2-4 % overlap at the
-  paper's softness).  FIRE's maximum step is 1/10 of that period: the explicit
-  damping term, not only the Hertz period, limits the step.
+  paper's softness).  With ``adaptive_dt`` (the default) ``v`` is the fastest
+  relative speed in the Verlet list and the fastest fall onto the floor,
+  recomputed every :data:`granstat.kernels.IMPACT_EVERY` steps and at every
+  rebuild (a pair outside the list cannot touch before the next rebuild): the
+  step follows the impacts that are happening, ~1.8x the fixed step while the
+  gas is young and at the cap once it has landed.  Without it ``v`` is the
+  worst case of the whole run, the free-fall speed ``sqrt(2 g H_gas)`` from
+  the top of the gas (impacts reach ~9 % overlap at the paper's softness).
+  FIRE's maximum step is 1/10 of the static period: the explicit damping
+  term, not only the Hertz period, limits the step.
+* Floor: frictionless and flat; ``floor_damping`` adds a viscous tangential
+  force ``-k_n delta^{1/2} (floor_damping A) v_x`` to the wall contact, which
+  vanishes at rest and so changes no static state.
 * Protocols: ``md`` is the paper's, damped MD until static.  ``fire`` runs the
   same MD until the deposit has settled (kinetic energy per particle below
   ``settle_ke``, held over ``hold_checks`` checks) and then relaxes with FIRE
@@ -63,39 +73,16 @@ Design
 from __future__ import annotations
 
 import dataclasses
-import enum
 import math
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 
-from . import units
+from . import kernels, units
+from .kernels import Status
 
 PROTOCOLS = ("md", "fire")
-
-class Status(enum.IntEnum):
-    """Exit codes of the stepping kernel :func:`_run_kernel`."""
-
-    STATIC = 0
-    """The static criterion held at ``hold_checks`` consecutive checks."""
-    STEP_CAP = 1
-    """``max_steps`` reached first."""
-    NAN = 2
-    """Blew up: NaN in the state."""
-    LEFT_BOX = 3
-    """Blew up: a particle fell through the floor or flew above the ceiling."""
-    NB_OVERFLOW = 4
-    """The Verlet list outgrew its buffers; called again with larger ones, the kernel resumes exactly."""
-
-
-_GRAVITY = units.GRAVITY  # a compile-time constant of the kernels (numba freezes globals)
-
-# the kernel's compile-time constants
-_STATIC, _STEP_CAP, _NAN, _LEFT_BOX, _NB_OVERFLOW = (int(v) for v in Status)
-# Phases: MD deposition, FIRE relaxation.
-_PHASE_MD, _PHASE_FIRE = 0, 1
-
+GASES = ("lattice", "random")
 
 class PackingError(RuntimeError):
     """A packing did not reach the static criterion, or the run blew up."""
@@ -121,12 +108,25 @@ class PackingParams:
     """``"md"`` (damped MD until static, the paper's) or ``"fire"``."""
     damping_ratio: float = 0.2
     """Damping ratio of a mean particle's wall contact (sets ``A``)."""
+    floor_damping: float = 0.0
+    """Tangential damping of the floor contact, in units of its normal damping: the force
+    ``-k_n delta^{1/2} (floor_damping A) v_x`` (zero at rest, so it changes no static state; it
+    removes the zero mode of a grain sliding on the frictionless floor, which can keep ``md``
+    from ever reaching ``ke_tol``).  Acts in MD only, like the normal damping."""
     steps_per_collision: float = 20.0
     """Time steps per Hertz collision time of the stiffest impact."""
+    adaptive_dt: bool = False
+    """MD step from the fastest impact the Verlet list allows at each step (see the module
+    docstring); ``False``: the fixed step ``dt`` of the worst-case impact of the whole fall."""
     skin: float = 0.3
     """Verlet-list skin."""
     gas_spacing: float = 1.25
     """Lattice spacing of the initial gas, in units of ``2 r_max``."""
+    gas: str = "lattice"
+    """Positions of the initial gas: ``"lattice"`` (a jittered square lattice of spacing
+    ``gas_spacing * 2 r_max``) or ``"random"`` (uniform, non-overlapping, in the same box at the
+    same mean density: no columns and no regular rows, which at large ``gas_spacing`` imprint
+    their period on the bottom layer)."""
     gas_speed: float = 0.5
     """Standard deviation of each initial velocity component."""
     ke_tol: float = 1e-12
@@ -161,6 +161,8 @@ class PackingParams:
             bad("r_min", f"must be > 0, got {self.r_min!r}")
         if not self.r_max >= self.r_min:
             bad("r_min", f"r_min={self.r_min} exceeds r_max={self.r_max}")
+        if self.gas not in GASES:
+            bad("gas", f"unknown initial gas {self.gas!r}; choose one of {GASES}")
         if self.protocol not in PROTOCOLS:
             bad("protocol", f"unknown protocol {self.protocol!r}; choose one of {PROTOCOLS}")
         if not self.deformation > 0 or self.deformation > 0.05:
@@ -172,7 +174,7 @@ class PackingParams:
             bad("width", f"must be at least 3 cells = {min_width:.3g} for r_max={self.r_max}, got {self.width!r}")
         if not self.gas_spacing >= 1.0:
             bad("gas_spacing", f"must be >= 1 (no initial overlaps), got {self.gas_spacing!r}")
-        for key in ("damping_ratio", "gas_speed"):
+        for key in ("damping_ratio", "gas_speed", "floor_damping"):
             if not getattr(self, key) >= 0:
                 bad(key, f"must be >= 0, got {getattr(self, key)!r}")
         for key in ("ke_tol", "force_tol", "settle_ke", "steps_per_collision"):
@@ -211,13 +213,22 @@ class PackingParams:
         delta = (f_static / units.hertz_prefactor(self.e_star, r_eff)) ** (2.0 / 3.0)
         return units.hertz_period(m_min / 2.0, r_eff, self.e_star, delta)
 
+    def collision_step(self, v_impact: float) -> float:
+        """``t_c / steps_per_collision`` for two ``r_min`` grains meeting at ``v_impact``."""
+        m_min = float(units.mass_of_radius(self.r_min))
+        t_c = units.hertz_collision_time(m_min / 2.0, self.r_min / 2.0, self.e_star, v_impact)
+        return t_c / self.steps_per_collision
+
+    @property
+    def dt_cap(self) -> float:
+        """Largest MD step: 1/20 of the stiffest static contact's period."""
+        return self._stiffest_static_period() / 20.0
+
     @property
     def dt(self) -> float:
-        """MD time step (see the module docstring)."""
-        m_min = float(units.mass_of_radius(self.r_min))
+        """The fixed MD time step, for the worst-case impact of the fall (module docstring)."""
         v_impact = math.sqrt(2.0 * units.GRAVITY * self.gas_height)
-        t_c = units.hertz_collision_time(m_min / 2.0, self.r_min / 2.0, self.e_star, v_impact)
-        return min(t_c / self.steps_per_collision, self._stiffest_static_period() / 20.0)
+        return min(self.collision_step(v_impact), self.dt_cap)
 
     @property
     def fire_dt_max(self) -> float:
@@ -259,365 +270,29 @@ class Packing:
 
 
 # ----------------------------------------------------------------------------
-# numba kernels
-# ----------------------------------------------------------------------------
-
-@numba.njit(cache=True)
-def _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, e_star, x_ref, z_ref):
-    """Half Verlet list (j > i) from a cell list; periodic in x.
-
-    Wraps ``x`` into [0, width) first.  The lateral image shift of each pair is
-    stored, so the list stays valid while particles move less than skin/2.
-    Returns the number of pairs, or -1 if ``nb_j`` is too small.
-
-    The cells are a counting sort: the members of each cell lie contiguously
-    in *descending* index order, so the scan for partners ``j > i`` in a cell
-    stops at the first ``j <= i``.  The pairs of each ``i`` come in a fixed
-    order (cell offsets dz, dx = -1, 0, 1, then descending ``j``), which fixes
-    the summation order of the forces and so the trajectory, bit for bit.
-    """
-    n = x.shape[0]
-    r_max = 0.0
-    z_lo = 1e300
-    z_hi = -1e300
-    for i in range(n):
-        xi = x[i]
-        # one period at most since the last rebuild; the branches give the same bits as %
-        if xi < 0.0 and xi >= -width:
-            xi += width
-        elif xi >= width and xi < 2.0 * width:
-            xi -= width
-        elif not (0.0 <= xi < width):
-            xi = xi % width
-        x[i] = xi
-        x_ref[i] = xi
-        z_ref[i] = z[i]
-        if r[i] > r_max:
-            r_max = r[i]
-        if z[i] < z_lo:
-            z_lo = z[i]
-        if z[i] > z_hi:
-            z_hi = z[i]
-    cell = 2.0 * r_max + skin
-    ncx = int(width // cell)
-    cw = width / ncx
-    ncz = int((z_hi - z_lo) // cell) + 1
-    ncell = ncx * ncz
-    cell_start = np.zeros(ncell + 1, dtype=np.int64)
-    members = np.empty(n, dtype=np.int64)
-    cx = np.empty(n, dtype=np.int64)
-    cz = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        ix = int(x[i] / cw)
-        if ix >= ncx:
-            ix = ncx - 1
-        iz = int((z[i] - z_lo) / cell)
-        if iz >= ncz:
-            iz = ncz - 1
-        cx[i] = ix
-        cz[i] = iz
-        cell_start[iz * ncx + ix + 1] += 1
-    for c in range(ncell):
-        cell_start[c + 1] += cell_start[c]
-    fill = cell_start[:-1].copy()
-    for i in range(n - 1, -1, -1):
-        c = cz[i] * ncx + cx[i]
-        members[fill[c]] = i
-        fill[c] += 1
-    cap = nb_j.shape[0]
-    k = 0
-    for i in range(n):
-        nb_start[i] = k
-        xi = x[i]
-        zi = z[i]
-        ri = r[i]
-        for dzc in range(-1, 2):
-            jz = cz[i] + dzc
-            if jz < 0 or jz >= ncz:
-                continue
-            for dxc in range(-1, 2):
-                jx = cx[i] + dxc
-                shift = 0.0
-                if jx < 0:
-                    jx += ncx
-                    shift = -width
-                elif jx >= ncx:
-                    jx -= ncx
-                    shift = width
-                c = jz * ncx + jx
-                for a in range(cell_start[c], cell_start[c + 1]):
-                    j = members[a]
-                    if j <= i:
-                        break
-                    dx = x[j] + shift - xi
-                    dz = z[j] - zi
-                    rc = ri + r[j] + skin
-                    if dx * dx + dz * dz < rc * rc:
-                        if k >= cap:
-                            return -1
-                        nb_j[k] = j
-                        nb_shift[k] = shift
-                        nb_sumr[k] = ri + r[j]
-                        nb_kn[k] = (4.0 / 3.0) * e_star * math.sqrt(ri * r[j] / (ri + r[j]))
-                        k += 1
-    nb_start[n] = k
-    return k
-
-
-@numba.njit(cache=True)
-def _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, a_damp, fx, fz):
-    """Total force (contacts, wall, gravity) on every particle.
-
-    With ``a_damp = 0`` this is the elastic force plus gravity, the quantity
-    whose balance defines a static packing.
-    """
-    n = x.shape[0]
-    for i in range(n):
-        fx[i] = 0.0
-        fz[i] = 0.0
-    for i in range(n):
-        xi = x[i]
-        zi = z[i]
-        vxi = vx[i]
-        vzi = vz[i]
-        fxi = 0.0
-        fzi = -m[i] * _GRAVITY
-        for k in range(nb_start[i], nb_start[i + 1]):
-            j = nb_j[k]
-            dx = x[j] + nb_shift[k] - xi
-            dz = z[j] - zi
-            d2 = dx * dx + dz * dz
-            s = nb_sumr[k]
-            if d2 < s * s:
-                d = math.sqrt(d2)
-                delta = s - d
-                nx = dx / d
-                nz = dz / d
-                # rate of overlap growth: d(delta)/dt = -(v_j - v_i) . n
-                vn = (vx[j] - vxi) * nx + (vz[j] - vzi) * nz
-                fn = nb_kn[k] * math.sqrt(delta) * (delta - a_damp * vn)
-                if fn > 0.0:
-                    fxi -= fn * nx
-                    fzi -= fn * nz
-                    fx[j] += fn * nx
-                    fz[j] += fn * nz
-        delta = r[i] - zi
-        if delta > 0.0:
-            fn = kn_wall[i] * math.sqrt(delta) * (delta - a_damp * vzi)
-            if fn > 0.0:
-                fzi += fn
-        fx[i] += fxi
-        fz[i] += fzi
-
-
-@numba.njit(cache=True)
-def _static_measures(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, fx_el, fz_el):
-    """(kinetic energy per particle, max_i |F_el,i + m_i g| / (m_i g))."""
-    n = x.shape[0]
-    _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, 0.0, fx_el, fz_el)
-    ke = 0.0
-    res = 0.0
-    for i in range(n):
-        ke += 0.5 * m[i] * (vx[i] * vx[i] + vz[i] * vz[i])
-        ri = math.sqrt(fx_el[i] * fx_el[i] + fz_el[i] * fz_el[i]) / m[i]
-        if ri > res:
-            res = ri
-    return ke / n, res
-
-
-@numba.njit(cache=True)
-def _run_kernel(x, z, vx, vz, r, m, kn_wall, e_star, width, skin, a_damp, dt_md, dt_max,
-                protocol_fire, settle_ke, ke_tol, force_tol, hold_checks, check_every, max_steps,
-                z_ceiling, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, fstate, istate, fire_par):
-    """Advance the packing until static, the step cap, or a blow-up.
-
-    The integrator state lives in ``fstate`` = [dt, alpha, ke, res] and
-    ``istate`` = [steps, phase, hold, n_positive, rebuilds, fire_start,
-    mid_step].  Returns a :class:`Status` code.  A neighbour-list overflow
-    returns after the drift of a step with ``mid_step = 1`` and every other
-    piece of state saved; called again with larger neighbour buffers, the
-    kernel rebuilds the list and finishes that step, so an overflow changes
-    nothing (tested).
-    """
-    n = x.shape[0]
-    fx = np.zeros(n)
-    fz = np.zeros(n)
-    fxe = np.zeros(n)
-    fze = np.zeros(n)
-    x_ref = np.empty(n)
-    z_ref = np.empty(n)
-    inv_m = 1.0 / m
-    alpha0, f_inc, f_dec, f_alpha, n_min = fire_par[0], fire_par[1], fire_par[2], fire_par[3], int(fire_par[4])
-    dt_min = fire_par[5]
-    half_skin2 = 0.25 * skin * skin
-    if _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, e_star, x_ref, z_ref) < 0:
-        return _NB_OVERFLOW
-    istate[4] += 1
-    mid_step = istate[6] == 1
-    istate[6] = 0
-    if not mid_step:
-        _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn,
-                a_damp if istate[1] == _PHASE_MD else 0.0, fx, fz)
-    dt = fstate[0]
-    alpha = fstate[1]
-    while istate[0] < max_steps:
-        if mid_step:  # resuming after an overflow: the half kick and drift of this step are done
-            mid_step = False
-        else:
-            # --- velocity Verlet: half kick, drift ---
-            need = False
-            for i in range(n):
-                vx[i] += 0.5 * dt * fx[i] * inv_m[i]
-                vz[i] += 0.5 * dt * fz[i] * inv_m[i]
-                x[i] += dt * vx[i]
-                z[i] += dt * vz[i]
-                ddx = x[i] - x_ref[i]
-                ddz = z[i] - z_ref[i]
-                if ddx * ddx + ddz * ddz > half_skin2:
-                    need = True
-            if need:
-                for i in range(n):
-                    if not (z[i] == z[i]) or not (x[i] == x[i]):
-                        fstate[0] = dt
-                        return _NAN
-                    if z[i] < -r[i] or z[i] > z_ceiling:
-                        fstate[0] = dt
-                        return _LEFT_BOX
-                if _build_neighbors(x, z, r, width, skin, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, e_star,
-                                    x_ref, z_ref) < 0:
-                    fstate[0] = dt
-                    fstate[1] = alpha
-                    istate[6] = 1
-                    return _NB_OVERFLOW
-                istate[4] += 1
-        # FIRE minimises the conservative energy: no viscous term in that phase
-        a_eff = a_damp if istate[1] == _PHASE_MD else 0.0
-        _forces(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, a_eff, fx, fz)
-        for i in range(n):
-            vx[i] += 0.5 * dt * fx[i] * inv_m[i]
-            vz[i] += 0.5 * dt * fz[i] * inv_m[i]
-        istate[0] += 1
-        # --- FIRE velocity mixing ---
-        if istate[1] == _PHASE_FIRE:
-            p = 0.0
-            vv = 0.0
-            ff = 0.0
-            for i in range(n):
-                p += fx[i] * vx[i] + fz[i] * vz[i]
-                vv += vx[i] * vx[i] + vz[i] * vz[i]
-                ff += fx[i] * fx[i] + fz[i] * fz[i]
-            if p > 0.0:
-                scale = alpha * math.sqrt(vv / ff) if ff > 0.0 else 0.0
-                for i in range(n):
-                    vx[i] = (1.0 - alpha) * vx[i] + scale * fx[i]
-                    vz[i] = (1.0 - alpha) * vz[i] + scale * fz[i]
-                istate[3] += 1
-                if istate[3] > n_min:
-                    dt = min(dt * f_inc, dt_max)
-                    alpha *= f_alpha
-            else:
-                # uphill: step back half a step, stop, shrink dt but not below dt_min (FIRE 2.0)
-                istate[3] = 0
-                for i in range(n):
-                    x[i] -= 0.5 * dt * vx[i]
-                    z[i] -= 0.5 * dt * vz[i]
-                    vx[i] = 0.0
-                    vz[i] = 0.0
-                dt = max(dt * f_dec, dt_min)
-                alpha = alpha0
-        # --- checks ---
-        if istate[0] % check_every == 0:
-            for i in range(n):
-                if not (z[i] == z[i]) or not (x[i] == x[i]) or not (vz[i] == vz[i]):
-                    fstate[0] = dt
-                    return _NAN
-                if z[i] < -r[i] or z[i] > z_ceiling:
-                    fstate[0] = dt
-                    return _LEFT_BOX
-            ke, res = _static_measures(x, z, vx, vz, r, m, kn_wall, nb_start, nb_j, nb_shift, nb_sumr, nb_kn, fxe, fze)
-            fstate[2] = ke
-            fstate[3] = res
-            if istate[1] == _PHASE_MD and protocol_fire:
-                if ke < settle_ke:
-                    istate[2] += 1
-                else:
-                    istate[2] = 0
-                if istate[2] >= hold_checks:
-                    istate[1] = _PHASE_FIRE
-                    istate[2] = 0
-                    istate[3] = 0
-                    istate[5] = istate[0]
-                    alpha = alpha0
-                    dt = dt_md
-            else:
-                if ke < ke_tol and res < force_tol:
-                    istate[2] += 1
-                else:
-                    istate[2] = 0
-                if istate[2] >= hold_checks:
-                    fstate[0] = dt
-                    fstate[1] = alpha
-                    return _STATIC
-    fstate[0] = dt
-    fstate[1] = alpha
-    return _STEP_CAP
-
-
-@numba.njit(cache=True)
-def _contacts(x, z, r, e_star, width):
-    """All overlapping pairs (i < j) with the elastic force on i by j, and the
-    wall contacts with the wall's upward force.  Brute force over a cell-free
-    O(N^2/2) loop is avoided by sorting on z."""
-    n = x.shape[0]
-    order = np.argsort(z)
-    r_max = r.max()
-    pairs_i = []
-    pairs_j = []
-    fxs = []
-    fzs = []
-    for a in range(n):
-        i = order[a]
-        for b in range(a + 1, n):
-            j = order[b]
-            if z[j] - z[i] > 2.0 * r_max:
-                break
-            dx = x[j] - x[i]
-            dx -= width * round(dx / width)
-            dz = z[j] - z[i]
-            s = r[i] + r[j]
-            d2 = dx * dx + dz * dz
-            if d2 < s * s:
-                d = math.sqrt(d2)
-                delta = s - d
-                fn = (4.0 / 3.0) * e_star * math.sqrt(r[i] * r[j] / s) * delta * math.sqrt(delta)
-                lo, hi, sign = (i, j, 1.0) if i < j else (j, i, -1.0)
-                # force on i by j is -fn * n_ij, with n_ij from i to j
-                pairs_i.append(lo)
-                pairs_j.append(hi)
-                fxs.append(-sign * fn * dx / d)
-                fzs.append(-sign * fn * dz / d)
-    m_pairs = len(pairs_i)
-    cp = np.empty((m_pairs, 2), dtype=np.int32)
-    cf = np.empty((m_pairs, 2), dtype=np.float64)
-    for k in range(m_pairs):
-        cp[k, 0] = pairs_i[k]
-        cp[k, 1] = pairs_j[k]
-        cf[k, 0] = fxs[k]
-        cf[k, 1] = fzs[k]
-    return cp, cf
-
-
-# ----------------------------------------------------------------------------
 # Python driver
 # ----------------------------------------------------------------------------
 
 def initial_gas(params: PackingParams, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Random, non-overlapping dilute gas: radii uniform in [r_min, r_max],
-    centres on a jittered square lattice of spacing ``gas_spacing * 2 r_max``
-    (random lattice-site order), Gaussian velocities of std ``gas_speed``
-    with the centre-of-mass x velocity removed.  Returns (pos, vel, radius)."""
+    """Random, non-overlapping dilute gas (``params.gas``): radii uniform in [r_min, r_max];
+    centres on a jittered square lattice of spacing ``gas_spacing * 2 r_max`` (random
+    lattice-site order, filled from the bottom), or uniform in the same box, ``r_max <= z <=
+    gas_height``, at the same mean density; Gaussian velocities of std ``gas_speed`` with the
+    centre-of-mass x velocity removed.  Returns (pos, vel, radius)."""
     n = params.n
     radius = rng.uniform(params.r_min, params.r_max, size=n)
+    if params.gas == "random":
+        x, z = _random_positions(params, radius, rng)
+    else:
+        x, z = _lattice_positions(params, radius, rng)
+    vel = rng.normal(0.0, params.gas_speed, size=(n, 2))
+    mass = units.mass_of_radius(radius)
+    vel[:, 0] -= np.sum(mass * vel[:, 0]) / np.sum(mass)
+    return np.column_stack([x % params.width, z]), vel, radius
+
+
+def _lattice_positions(params: PackingParams, radius: np.ndarray, rng: np.random.Generator):
+    n = params.n
     a = 2.0 * params.r_max * params.gas_spacing
     cols = params.gas_columns
     rows = -(-n // cols)
@@ -630,10 +305,37 @@ def initial_gas(params: PackingParams, rng: np.random.Generator) -> tuple[np.nda
     jitter_z = (a - 2.0 * radius) / 2.0
     x = (col + 0.5) * ax + rng.uniform(-1.0, 1.0, size=n) * jitter_x
     z = params.r_max + 0.5 * (a - 2.0 * params.r_max) + row * a + rng.uniform(-1.0, 1.0, size=n) * jitter_z
-    vel = rng.normal(0.0, params.gas_speed, size=(n, 2))
-    mass = units.mass_of_radius(radius)
-    vel[:, 0] -= np.sum(mass * vel[:, 0]) / np.sum(mass)
-    return np.column_stack([x % params.width, z]), vel, radius
+    return x, z
+
+
+def _random_positions(params: PackingParams, radius: np.ndarray, rng: np.random.Generator):
+    """Random sequential placement: each centre uniform in ``[0, width) x [r_max, gas_height]``,
+    redrawn while it overlaps one already placed (periodic in x; the gas is dilute, so redraws
+    are rare)."""
+    width, top, cell = params.width, params.gas_height, 2.0 * params.r_max
+    ncx = max(1, int(width // cell))
+    cw = width / ncx
+    grid: dict[tuple[int, int], list[int]] = {}
+    x = np.empty(params.n)
+    z = np.empty(params.n)
+    for i in range(params.n):
+        for _ in range(10_000):
+            xi, zi = rng.uniform(0.0, width), rng.uniform(params.r_max, top)
+            cx, cz = int(xi // cw) % ncx, int(zi // cell)
+            clear = True
+            for dx in (-1, 0, 1):
+                for dz in (-1, 0, 1):
+                    for j in grid.get(((cx + dx) % ncx, cz + dz), ()):
+                        sep = units.minimum_image(x[j] - xi, width)
+                        if sep * sep + (z[j] - zi) ** 2 < (radius[i] + radius[j]) ** 2:
+                            clear = False
+            if clear:
+                break
+        else:
+            raise ValueError(f"gas_spacing {params.gas_spacing} too dense for a random gas")
+        x[i], z[i] = xi, zi
+        grid.setdefault((cx, cz), []).append(i)
+    return x, z
 
 
 _STATUS_TEXT = {
@@ -641,6 +343,40 @@ _STATUS_TEXT = {
     Status.NAN: "blew up (NaN in the state)",
     Status.LEFT_BOX: "blew up (a particle left the box)",
 }
+
+
+def kernel_settings(params: PackingParams, *, dt: float | None = None, max_steps: int | None = None,
+                    static_criterion: bool = True) -> kernels.KernelSettings:
+    """The :class:`granstat.kernels.KernelSettings` of ``params``.  ``dt`` fixes the MD step
+    (no adaptation); ``static_criterion=False`` runs exactly ``max_steps`` steps of MD."""
+    fixed = dt is not None
+    dt_md = float(dt) if fixed else (params.dt_cap if params.adaptive_dt else params.dt)
+    return kernels.KernelSettings(
+        width=float(params.width), skin=float(params.skin), e_star=float(params.e_star),
+        damping_time=float(params.damping_time), floor_damping_time=float(params.floor_damping * params.damping_time),
+        dt_md=dt_md,
+        adaptive_dt=bool(params.adaptive_dt and not fixed), collision_time_unit=params.collision_step(1.0),
+        fire=params.protocol == "fire" and static_criterion, settle_ke=float(params.settle_ke),
+        ke_tol=float(params.ke_tol) if static_criterion else -1.0,
+        force_tol=float(params.force_tol) if static_criterion else -1.0,
+        hold_checks=int(params.hold_checks) if static_criterion else 1,
+        check_every=int(params.check_every) if static_criterion else max(1, int(max_steps or 1)),
+        max_steps=int(params.max_steps if max_steps is None else max_steps),
+        z_ceiling=2.0 * params.gas_height + 50.0 if static_criterion else 1e12,
+        fire_dt_max=float(params.fire_dt_max), fire_dt_min=float(params.fire_dt_min_fraction * params.dt),
+        fire_alpha0=float(params.fire_alpha0), fire_f_inc=float(params.fire_f_inc),
+        fire_f_dec=float(params.fire_f_dec), fire_f_alpha=float(params.fire_f_alpha),
+        fire_n_min=int(params.fire_n_min))
+
+
+def _run(grains: kernels.Grains, settings: kernels.KernelSettings, state: np.ndarray, capacity: int) -> Status:
+    """Run the kernel to the end, doubling the Verlet-list buffers whenever they overflow (which
+    does not change the trajectory)."""
+    while True:
+        status = Status(kernels.run(grains, kernels.verlet_buffers(grains.x.size, capacity), settings, state))
+        if status != Status.NB_OVERFLOW:
+            return status
+        capacity *= 2
 
 
 def make_packing(params: PackingParams, seed: int, *, label: str = "", neighbor_capacity: int | None = None) -> Packing:
@@ -653,28 +389,15 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "", neighbor_
     """
     rng = np.random.default_rng(seed)
     pos, vel, radius = initial_gas(params, rng)
-    x, z, vx, vz, radius, mass, kn_wall = _state_arrays(pos, vel, radius, params)
-    e_star = params.e_star
-    n = params.n
-    cap = 16 * n if neighbor_capacity is None else max(int(neighbor_capacity), 1)
-    fstate = np.array([params.dt, params.fire_alpha0, np.inf, np.inf])
-    istate = np.zeros(7, dtype=np.int64)
-    fire_par = np.array([params.fire_alpha0, params.fire_f_inc, params.fire_f_dec, params.fire_f_alpha,
-                         float(params.fire_n_min), params.fire_dt_min_fraction * params.dt])
-    z_ceiling = 2.0 * params.gas_height + 50.0
-    while True:
-        nb_start, nb_j, nb_shift, nb_sumr, nb_kn = _neighbor_buffers(n, cap)
-        status = _run_kernel(x, z, vx, vz, radius, mass, kn_wall, e_star, params.width, params.skin,
-                             params.damping_time, params.dt, params.fire_dt_max, params.protocol == "fire",
-                             params.settle_ke, params.ke_tol, params.force_tol, params.hold_checks,
-                             params.check_every, params.max_steps, z_ceiling, nb_start, nb_j, nb_shift,
-                             nb_sumr, nb_kn, fstate, istate, fire_par)
-        status = Status(status)
-        if status != Status.NB_OVERFLOW:
-            break
-        cap *= 2
-    steps = int(istate[0])
-    ke, res = float(fstate[2]), float(fstate[3])
+    g = _grains(pos, vel, radius, params)
+    x, z, radius, mass, kn_wall = g.x, g.z, g.radius, g.mass, g.kn_wall
+    settings = kernel_settings(params)
+    state = kernels.new_state(settings.dt_md, params.fire_alpha0)
+    cap = 16 * params.n if neighbor_capacity is None else max(int(neighbor_capacity), 1)
+    status = _run(g, settings, state, cap)
+    st = state[0]
+    steps = int(st["steps"])
+    ke, res = float(st["kinetic_energy"]), float(st["force_residual"])
     if status != Status.STATIC:
         where = f"{label} " if label else ""
         raise PackingError(
@@ -682,13 +405,15 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "", neighbor_
             f"kinetic energy per particle {ke:.3g} (tol {params.ke_tol:g}), "
             f"max force residual {res:.3g} m g (tol {params.force_tol:g})")
     x %= params.width
-    cp, cf = _contacts(x, z, radius, e_star, params.width)
+    cp, cf = kernels.contacts(x, z, radius, params.e_star, params.width)
     wall = np.flatnonzero(z < radius).astype(np.int32)
     delta_w = radius[wall] - z[wall]
     wall_force = kn_wall[wall] * delta_w**1.5
     attrs = dict(engine="granstat", seed=int(seed), r_min=params.r_min, r_max=params.r_max,
-                 deformation=params.deformation, protocol=params.protocol, dt=params.dt, steps=steps,
-                 fire_steps=int(steps - istate[5]) if params.protocol == "fire" else 0,
+                 deformation=params.deformation, protocol=params.protocol, dt=settings.dt_md,
+                 adaptive_dt=bool(params.adaptive_dt), gas_spacing=float(params.gas_spacing), steps=steps,
+                 fall_steps=int(st["fall_end"]),
+                 fire_steps=int(steps - st["fire_start"]) if params.protocol == "fire" else 0,
                  kinetic_energy_per_particle=ke, max_force_residual=res)
     return Packing(position=np.column_stack([x, z]), radius=radius, mass=mass, contact_pairs=cp,
                    contact_force=cf, wall_particles=wall, wall_force=wall_force, width=float(params.width),
@@ -714,54 +439,48 @@ def net_force_residual(packing: Packing) -> np.ndarray:
 # Low-level access for tests and users: forces, fixed-length MD, energy
 # ----------------------------------------------------------------------------
 
-def _state_arrays(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray, params: PackingParams):
-    """Fresh contiguous (x, z, vx, vz, radius, mass, k_n of the wall) for the kernels."""
+def _grains(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray,
+            params: PackingParams) -> kernels.Grains:
+    """Fresh contiguous :class:`granstat.kernels.Grains` for the kernels."""
     def col(a, k):
         return np.ascontiguousarray(a[:, k], dtype=np.float64).copy()
 
     radius = np.ascontiguousarray(radius, dtype=np.float64)
     mass = np.asarray(units.mass_of_radius(radius), dtype=np.float64)
     kn_wall = np.asarray(units.hertz_prefactor(params.e_star, radius), dtype=np.float64)
-    return col(position, 0), col(position, 1), col(velocity, 0), col(velocity, 1), radius, mass, kn_wall
-
-
-def _neighbor_buffers(n: int, cap: int):
-    """(nb_start, nb_j, nb_shift, nb_sumr, nb_kn) for a Verlet list of at most ``cap`` pairs."""
-    return np.zeros(n + 1, np.int64), np.zeros(cap, np.int64), np.zeros(cap), np.zeros(cap), np.zeros(cap)
+    return kernels.Grains(col(position, 0), col(position, 1), col(velocity, 0), col(velocity, 1), radius, mass,
+                          kn_wall)
 
 
 def compute_forces(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray, params: PackingParams,
                    damping: bool = True) -> np.ndarray:
     """Total force (contacts, wall, gravity) on each particle, shape (N, 2),
     exactly as the MD kernel computes it."""
-    x, z, vx, vz, radius, mass, kn_wall = _state_arrays(position, velocity, radius, params)
-    s, j, sh, sr, kn = _neighbor_buffers(radius.size, max(64, 32 * radius.size))
-    xr, zr = np.empty_like(x), np.empty_like(z)
-    if _build_neighbors(x, z, radius, params.width, params.skin, s, j, sh, sr, kn, params.e_star, xr, zr) < 0:
+    g = _grains(position, velocity, radius, params)
+    nb = kernels.verlet_buffers(radius.size, max(64, 32 * radius.size))
+    x_ref, z_ref = np.empty_like(g.x), np.empty_like(g.z)
+    if kernels.build_neighbors(g, nb, float(params.width), float(params.skin), float(params.e_star), x_ref, z_ref) < 0:
         raise RuntimeError("neighbour list overflow")
-    fx, fz = np.zeros_like(x), np.zeros_like(z)
-    _forces(x, z, vx, vz, radius, mass, kn_wall, s, j, sh, sr, kn, params.damping_time if damping else 0.0, fx, fz)
+    fx, fz = np.zeros_like(g.x), np.zeros_like(g.z)
+    a = params.damping_time if damping else 0.0
+    kernels.forces(g, nb, a, a * params.floor_damping, fx, fz)
     return np.column_stack([fx, fz])
 
 
 def simulate(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray, params: PackingParams,
              steps: int, dt: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Run ``steps`` steps of the MD kernel (velocity Verlet, the packing's
-    forces, damping from ``params``) from the given state; returns the final
-    (position, velocity).  Raises :class:`PackingError` if the state blows up."""
-    x, z, vx, vz, radius, mass, kn_wall = _state_arrays(position, velocity, radius, params)
-    s, j, sh, sr, kn = _neighbor_buffers(radius.size, max(64, 32 * radius.size))
+    forces, damping from ``params``) from the given state, at the fixed step ``dt``
+    (default ``params.dt``); returns the final (position, velocity).  Raises
+    :class:`PackingError` if the state blows up."""
+    g = _grains(position, velocity, radius, params)
     dt = params.dt if dt is None else float(dt)
-    fstate = np.array([dt, 0.0, np.inf, np.inf])
-    istate = np.zeros(7, dtype=np.int64)
-    fire_par = np.zeros(6)
-    status = _run_kernel(x, z, vx, vz, radius, mass, kn_wall, params.e_star, params.width, params.skin,
-                         params.damping_time, dt, dt, False, 0.0, -1.0, -1.0, 1, max(1, steps), int(steps),
-                         1e12, s, j, sh, sr, kn, fstate, istate, fire_par)
-    status = Status(status)
+    settings = kernel_settings(params, dt=dt, max_steps=int(steps), static_criterion=False)
+    state = kernels.new_state(dt, 0.0)
+    status = _run(g, settings, state, max(64, 32 * radius.size))
     if status not in (Status.STEP_CAP, Status.STATIC):
-        raise PackingError(f"simulation {_STATUS_TEXT.get(status, 'failed')} after {istate[0]} steps")
-    return np.column_stack([x, z]), np.column_stack([vx, vz])
+        raise PackingError(f"simulation {_STATUS_TEXT.get(status, 'failed')} after {state[0]['steps']} steps")
+    return np.column_stack([g.x, g.z]), np.column_stack([g.vx, g.vz])
 
 
 def total_energy(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray, params: PackingParams) -> float:
@@ -771,8 +490,8 @@ def total_energy(position: np.ndarray, velocity: np.ndarray, radius: np.ndarray,
     ke = 0.5 * np.sum(mass * np.sum(velocity**2, axis=1))
     pe = np.sum(mass * units.GRAVITY * position[:, 1])
     x = position[:, 0] % params.width
-    cp, _ = _contacts(x, np.ascontiguousarray(position[:, 1]), np.ascontiguousarray(radius), params.e_star,
-                      params.width)
+    cp, _ = kernels.contacts(x, np.ascontiguousarray(position[:, 1]), np.ascontiguousarray(radius),
+                             params.e_star, params.width)
     el = 0.0
     if cp.size:
         i, j = cp[:, 0], cp[:, 1]

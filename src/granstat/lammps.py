@@ -79,7 +79,7 @@ def _f(x) -> str:
 
 
 def _law(params: PackingParams, friction: Friction | None) -> str:
-    kn = 4.0 / 3.0 * params.e_star
+    kn = float(units.hertz_prefactor(params.e_star, 1.0))  # LAMMPS' k_N: F = k_N sqrt(R_eff) delta^3/2
     eta = kn * params.damping_time / 0.5
     if friction is None or friction.mu == 0:
         tangential = "tangential linear_nohistory 0.0 0.0"
@@ -91,33 +91,34 @@ def _law(params: PackingParams, friction: Friction | None) -> str:
     return f"hertz {kn:.12g} {eta:.12g} damping viscoelastic {tangential}"
 
 
-def write_deck(params: PackingParams, seed: int, workdir: Path, friction: Friction | None = None) -> Path:
-    """The data file (the initial gas) and the input deck in ``workdir``; returns the deck."""
-    rng = np.random.default_rng(seed)
-    pos, vel, radius = (np.asarray(a, dtype=float).tolist() for a in initial_gas(params, rng))
+def write_data(path: Path, position: np.ndarray, velocity: np.ndarray, radius: np.ndarray,
+               params: PackingParams, title: str) -> None:
+    """A LAMMPS data file (``atom_style sphere``) of the given state; LAMMPS' ``y`` is the height."""
+    pos, vel, radius = (np.asarray(a, dtype=float).tolist() for a in (position, velocity, radius))
     mass = [float(units.mass_of_radius(r)) for r in radius]
     top = 2.0 * params.gas_height + 50.0
-    lines = [f"granstat initial gas, seed {seed}", "", f"{params.n} atoms", "1 atom types", "",
+    lines = [title, "", f"{len(radius)} atoms", "1 atom types", "",
              f"0 {float(params.width)!r} xlo xhi", f"-1 {float(top)!r} ylo yhi", "-0.5 0.5 zlo zhi", "", "Atoms # sphere", ""]
-    for i in range(params.n):  # read_data takes the density per volume of the sphere, in 2D too
+    for i in range(len(radius)):  # read_data takes the density per volume of the sphere, in 2D too
         lines.append(f"{i + 1} 1 {2 * radius[i]!r} {mass[i] / (4.0 / 3.0 * np.pi * radius[i] ** 3)!r} "
                      f"{pos[i][0]!r} {pos[i][1]!r} 0")
     lines += ["", "Velocities", ""]
-    lines += [f"{i + 1} {vel[i][0]!r} {vel[i][1]!r} 0 0 0 0" for i in range(params.n)]
-    (workdir / "gas.data").write_text("\n".join(lines) + "\n")
+    lines += [f"{i + 1} {vel[i][0]!r} {vel[i][1]!r} 0 0 0 0" for i in range(len(radius))]
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def deck_header(params: PackingParams, friction: Friction | None = None, data: str = "gas.data") -> str:
+    """The deck up to the time step: units, the data file, the force law, gravity, the floor,
+    2D integration and the neighbour list (the physics of :mod:`granstat.engine`)."""
     law = _law(params, friction)
-    ke = "(c_ke+c_rot)" if friction is not None and friction.mu > 0 else "c_ke"
-    criterion = f"$({ke}/atoms) < {_f(params.ke_tol)} && $(c_fmax) < {_f(params.force_tol)}"
-    hold = "\n".join(f"run {params.check_every}\nif \"!({criterion})\" then \"jump SELF loop\""
-                     for _ in range(params.hold_checks - 1))
-    deck = f"""\
+    return f"""\
 # granstat LAMMPS deck: the packings of Snoeijer et al., PRE 70, 011301 (2004), Sec. II-A
 units lj
 dimension 2
 atom_style sphere
 boundary p f p
 comm_modify vel yes
-read_data gas.data
+read_data {data}
 pair_style granular
 pair_coeff * * {law}
 fix grav all gravity 1.0 vector 0 -1 0
@@ -127,6 +128,19 @@ fix 2d all enforce2d
 neighbor {_f(params.skin)} bin
 neigh_modify delay 0 every 1 check yes
 timestep {_f(params.dt)}
+"""
+
+
+def write_deck(params: PackingParams, seed: int, workdir: Path, friction: Friction | None = None) -> Path:
+    """The data file (the initial gas) and the input deck in ``workdir``; returns the deck."""
+    rng = np.random.default_rng(seed)
+    pos, vel, radius = initial_gas(params, rng)
+    write_data(workdir / "gas.data", pos, vel, radius, params, f"granstat initial gas, seed {seed}")
+    ke = "(c_ke+c_rot)" if friction is not None and friction.mu > 0 else "c_ke"
+    criterion = f"$({ke}/atoms) < {_f(params.ke_tol)} && $(c_fmax) < {_f(params.force_tol)}"
+    hold = "\n".join(f"run {params.check_every}\nif \"!({criterion})\" then \"jump SELF loop\""
+                     for _ in range(params.hold_checks - 1))
+    deck = deck_header(params, friction) + f"""\
 compute ke all ke
 compute rot all erotate/sphere
 variable fres atom sqrt(fx*fx+fy*fy)/mass

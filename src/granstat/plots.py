@@ -23,7 +23,8 @@ from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.patches import Circle, FancyArrowPatch  # noqa: E402
 
 from . import summary, units  # noqa: E402
-from .analysis import ContactNetwork, EnsembleMeasurement  # noqa: E402
+from .analysis import ContactNetwork  # noqa: E402
+from .measurement import EnsembleMeasurement  # noqa: E402
 from .engine import Packing  # noqa: E402
 from .io import atomic_output  # noqa: E402
 from .qmodel import QModelResult  # noqa: E402
@@ -110,9 +111,9 @@ def fig01(pk: Packing, intralayer_angle: float = 20.0) -> plt.Figure:
 def fig02(m: EnsembleMeasurement, pk: Packing) -> plt.Figure:
     """(a) P(f) bulk vs layer-to-layer, log-lin inset; (b) bottom detail with n_c labels."""
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
-    x, d, e = summary.pdf(m, "f_bulk")
+    x, d, e = summary.pdf(m.forces.f_bulk)
     _errplot(a, x, d, e, BULK)
-    x2, d2, e2 = summary.pdf(m, "f_l2l")
+    x2, d2, e2 = summary.pdf(m.forces.f_l2l)
     _errplot(a, x2, d2, e2, BOTTOM, label="layer-to-layer")
     a.set_xlim(0, 4)
     a.set_xlabel("$f$")
@@ -136,8 +137,9 @@ def fig02(m: EnsembleMeasurement, pk: Packing) -> plt.Figure:
 def fig03(m: EnsembleMeasurement, size: int) -> plt.Figure:
     """Scatter of (f, phi): (a) bulk, (b) layer-to-layer."""
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), sharey=True)
-    for ax, name, title in zip(axes, ("scatter_bulk", "scatter_l2l"), ("(a) bulk", "(b) layer-to-layer")):
-        s = m.data[name][:size]
+    for ax, samples, title in zip(axes, (m.scatter.scatter_bulk, m.scatter.scatter_l2l),
+                                  ("(a) bulk", "(b) layer-to-layer")):
+        s = samples.rows[:size]
         ax.plot(s[:, 0], s[:, 1], ",k" if len(s) > 2000 else ".k", ms=1.5)
         ax.set_xlim(0, 4)
         ax.set_ylim(0, np.pi)
@@ -151,9 +153,9 @@ def fig03(m: EnsembleMeasurement, size: int) -> plt.Figure:
 def fig04(m: EnsembleMeasurement) -> plt.Figure:
     """P'(f_z) bulk and layer-to-layer, Eq. (pfzdiv) from the bulk P(f), log inset (Eq. pfzlog)."""
     fig, a = plt.subplots(figsize=(5.5, 4))
-    x, d, e = summary.pdf(m, "fz_bulk")
+    x, d, e = summary.pdf(m.forces.fz_bulk)
     _errplot(a, x, d, e, BULK)
-    x2, d2, e2 = summary.pdf(m, "fz_l2l")
+    x2, d2, e2 = summary.pdf(m.forces.fz_l2l)
     _errplot(a, x2, d2, e2, BOTTOM, label="layer-to-layer")
     fz = np.linspace(0.01, 4, 300)
     a.plot(fz, summary.pfz_prediction(m, fz), "k-", lw=1, label="Eq. (pfzdiv)")
@@ -162,7 +164,7 @@ def fig04(m: EnsembleMeasurement) -> plt.Figure:
     a.set_ylabel("$P'(f_z)$")
     a.legend(frameon=False)
     ins = a.inset_axes([0.52, 0.42, 0.45, 0.35])
-    h = m.data["fz_bulk_log"]
+    h = m.forces.fz_bulk_log
     dl, el = h.density()
     ins.set_xscale("log")
     _errplot(ins, h.centers, dl, el, BULK)
@@ -173,8 +175,8 @@ def fig04(m: EnsembleMeasurement) -> plt.Figure:
     return fig
 
 
-def _decomp(ax, m, name, style, title):
-    x, d, e = summary.decomposition(m, name)
+def _decomp(ax, h, style, title):
+    x, d, e = summary.decomposition(h)
     tot = d.sum(axis=0)
     ax.plot(x, tot, **{**style, "label": "total"})
     for k, ls in zip(range(4), (":", "-.", "--", "-")):
@@ -190,20 +192,20 @@ def fig05(m: EnsembleMeasurement) -> plt.Figure:
     """(a) P(w) bulk, bottom and 2 < h < 3; (b, c) decompositions Eq. (pwdecomp)."""
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     a = axes[0]
-    x, d, e = summary.pdf(m, "w_bulk")
+    x, d, e = summary.pdf(m.weights.w_bulk)
     _errplot(a, x, d, e, BULK)
-    x, d, e = summary.pdf(m, "w_bottom")
+    x, d, e = summary.pdf(m.weights.w_bottom)
     _errplot(a, x, d, e, BOTTOM)
     for lo, hi in m.config.extra_weight_slices:
-        x, d, e = summary.pdf(m, "w_" + m.config.slice_name(lo, hi))
+        x, d, e = summary.pdf(m.weights.slice(lo, hi))
         a.plot(x, d, "k-", lw=1, label=f"${lo:g} < h < {hi:g}$")
     a.set_xlim(0, 4)
     a.set_xlabel("$w$")
     a.set_ylabel("${\\cal P}(w)$")
     a.legend(frameon=False)
     a.set_title("(a)")
-    _decomp(axes[1], m, "w_bulk", BULK, "(b) bulk")
-    _decomp(axes[2], m, "w_bottom", BOTTOM, "(c) bottom")
+    _decomp(axes[1], m.weights.w_bulk, BULK, "(b) bulk")
+    _decomp(axes[2], m.weights.w_bottom, BOTTOM, "(c) bottom")
     return fig
 
 
@@ -211,8 +213,8 @@ def fig06(m: EnsembleMeasurement) -> plt.Figure:
     """P_1(w), P_2(w) bulk vs bottom, each rescaled to <w> = 1."""
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
     for ax, k, t in zip(axes, (1, 2), ("(a)", "(b)")):
-        for name, st in (("w_bulk", BULK), ("w_bottom", BOTTOM)):
-            x, d, e = summary.pnc_rescaled(m, name, k)
+        for h, st in ((m.weights.w_bulk, BULK), (m.weights.w_bottom, BOTTOM)):
+            x, d, e = summary.pnc_rescaled(h, k)
             _errplot(ax, x, d, e, st)
         ax.set_xlim(0, 4)
         ax.set_xlabel("$w$")
@@ -234,11 +236,11 @@ def fig07(m_crys: EnsembleMeasurement, m_amor: EnsembleMeasurement, pk: Packing)
                   line_scale=0.8 / np.mean(net.force))
     axes[0].set_title("(a) detail, line width $\\propto F$")
     b = axes[1]
-    x, d, e = summary.pdf(m_crys, "f_bulk")
+    x, d, e = summary.pdf(m_crys.forces.f_bulk)
     _errplot(b, x, d, e, BULK, label="crystalline")
-    x, d, e = summary.pdf(m_amor, "f_bulk")
+    x, d, e = summary.pdf(m_amor.forces.f_bulk)
     b.plot(x, d, "k-", lw=1, label="amorphous")
-    chi2, dof = histogram_chi2(m_crys.data["f_bulk"], m_amor.data["f_bulk"], 4.0)
+    chi2, dof = histogram_chi2(m_crys.forces.f_bulk, m_amor.forces.f_bulk, 4.0)
     b.text(0.97, 0.6, f"crystalline vs amorphous:\n$\\chi^2$/dof = {chi2:.0f}/{dof}", transform=b.transAxes,
            ha="right", fontsize=8)
     b.set_xlim(0, 4)
@@ -247,12 +249,12 @@ def fig07(m_crys: EnsembleMeasurement, m_amor: EnsembleMeasurement, pk: Packing)
     b.legend(frameon=False)
     b.set_title("(b)")
     c = axes[2]
-    x, d, e = summary.pdf(m_crys, "w_bulk")
+    x, d, e = summary.pdf(m_crys.weights.w_bulk)
     _errplot(c, x, d, e, BULK, label="crystalline bulk")
-    x, d, e = summary.pdf(m_crys, "w_bottom")
+    x, d, e = summary.pdf(m_crys.weights.w_bottom)
     _errplot(c, x, d, e, BOTTOM, label="crystalline bottom")
     # "compare with Fig. 6b": the amorphous bulk P_2(w), normalised on its own
-    x, d, _ = summary.pdf_nc(m_amor, "w_bulk", 2)
+    x, d, _ = summary.pdf_nc(m_amor.weights.w_bulk, 2)
     c.plot(x, d, "k-", lw=1, label="amorphous bulk ${\\cal P}_2(w)$")
     w = np.linspace(0, 4, 200)
     c.plot(w, q_model_pw(w, 2), "k:", lw=1, label="q-model, Eq. (qpw), $n_c=2$")
@@ -268,7 +270,7 @@ def fig08(m: EnsembleMeasurement) -> plt.Figure:
     """Sorted angle distributions Phi_{n_c}(phi_1 < ... < phi_{n_c}), n_c = 3, 2, 1."""
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
     for ax, k, t in zip(axes, (3, 2, 1), ("(a)", "(b)", "(c)")):
-        h = m.data[f"phi_sorted_nc{k}"]
+        h = m.sorted_angles.by_nc(k)
         dens, err = h.density()
         for r, ls in zip(range(k), ("-", "--", ":")):
             ax.plot(h.centers, dens[r], "k", ls=ls, label=f"$\\Phi_{k}(\\varphi_{r + 1})$")
@@ -286,7 +288,7 @@ FIG09_PANELS = (((1, 2), (2, 1)), ((1, 3), (2, 2), (3, 1)), ((2, 3), (3, 2)), ((
 def fig09(m: EnsembleMeasurement) -> plt.Figure:
     """P_{n_c n_b}(w) in the bulk."""
     fig, axes = plt.subplots(1, 4, figsize=(15, 3.5))
-    h = m.data["w_bulk_ncnb"]
+    h = m.weights.w_bulk_ncnb
     dens, err = h.density()
     styles = ("-", ":", "--")
     for ax, panel, t in zip(axes, FIG09_PANELS, "abcd"):
@@ -403,11 +405,12 @@ def hard_particles(ms: dict[str, EnsembleMeasurement]) -> plt.Figure:
     fig, axes = plt.subplots(1, 4, figsize=(17, 3.8))
     for ens, color in (("amorphous", "k"), ("crystalline", "tab:blue")):
         soft, hard = ms[ens], ms[f"{ens}_hard"]
-        for ax, name, xl in ((axes[0], "f_bulk", "$f$ (bulk)"), (axes[1], "w_bulk", "$w$ (bulk)"),
-                             (axes[2], "w_bottom", "$w$ (bottom)")):
-            x, d, _ = summary.pdf(soft, name)
+        for ax, pick, xl in ((axes[0], lambda m: m.forces.f_bulk, "$f$ (bulk)"),
+                             (axes[1], lambda m: m.weights.w_bulk, "$w$ (bulk)"),
+                             (axes[2], lambda m: m.weights.w_bottom, "$w$ (bottom)")):
+            x, d, _ = summary.pdf(pick(soft))
             ax.plot(x, d, "-", color=color, lw=1, label=f"{ens}, soft")
-            x, d, e = summary.pdf(hard, name)
+            x, d, e = summary.pdf(pick(hard))
             _errplot(ax, x, d, e, dict(marker="o", mfc="none", mec=color, color=color, ls="none", ms=3.5),
                      label=f"{ens}, hard")
             ax.set_xlim(0, 4)

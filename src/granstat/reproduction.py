@@ -8,12 +8,15 @@ numbers with the deviation in standard errors.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pandas as pd
 
 from . import summary, theory
-from .analysis import EnsembleMeasurement
+from .measurement import EnsembleMeasurement
 from .qmodel import QModelResult
+from .stats import Histogram
 
 FIG12_RUNS = ("fig12_inj", "fig12_noinj", "fig12_2d_inj", "fig12_2d_noinj")
 """The q-model runs of Fig. 12: 3D and 2D, with and without injection (config key qmodel.fig12, fig12_2d)."""
@@ -50,7 +53,7 @@ def simulated_bottom_sample(m: EnsembleMeasurement) -> "wallforces.KnownSample":
     on [0, 0.1)."""
     from .wallforces import KnownSample
 
-    samples = m.data["bottom_wall_forces"]
+    samples = m.weights.bottom_wall_forces.rows
     forces, nc, own = samples[:, 0], samples[:, 1].astype(int), samples[:, 2]
     rho = np.bincount(nc, minlength=4) / max(nc.size, 1)
     w1 = forces[nc == 1] / forces.mean() if forces.size else forces
@@ -239,6 +242,15 @@ def pwtails_ratio(m: EnsembleMeasurement, region: str, w_from: float | None = No
     return summary.Value(float(ratio), float(abs(ratio) * rel))
 
 
+PF_CRYSTAL_READINGS: dict[str, Callable[[EnsembleMeasurement], Histogram]] = {
+    "pf_crystal_vs_amorphous_no_intralayer": lambda m: m.force_readings.f_bulk_no_intralayer,
+    "pf_crystal_vs_amorphous_deep": lambda m: m.force_readings.f_deep,
+    "pf_crystal_vs_amorphous_deep_no_intralayer": lambda m: m.force_readings.f_deep_no_intralayer,
+}
+"""Readings of Sec. IV-A's "indistinguishable" P(f) (comparison key -> the P(f) compared, crystal
+against amorphous): without the intralayer contacts, in the deep region, and both."""
+
+
 def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
                       q: dict[str, QModelResult]) -> dict[str, tuple[float, float, str]]:
     """key -> (reproduced value, standard error, how it was computed)."""
@@ -248,10 +260,10 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
         val, err = (v.value, v.err) if isinstance(v, summary.Value) else v
         out[key] = (float(val), float(err), note)
 
-    v, e = amor.data["max_overlap"].mean()
+    v, e = amor.overlaps.max_overlap.mean()
     put("max_overlap_bulk", (v[0], e[0]), "per-packing max overlap, mean over realizations")
-    put("pf_peak_bulk", summary.peak_position(amor, "f_bulk"), "parabola through the histogram maximum")
-    h = amor.data["phi_l2l"]
+    put("pf_peak_bulk", summary.peak_position(amor.forces.f_bulk), "parabola through the histogram maximum")
+    h = amor.forces.phi_l2l
     put("phi_l2l_low", summary.mean_from_hist(h, h.centers < np.pi / 2), "histogram mean, delta-method error")
     put("phi_l2l_high", summary.mean_from_hist(h, h.centers > np.pi / 2), "histogram mean, delta-method error")
     put("sin_phi_l2l", summary.mean_from_hist(h, None, np.sin), "histogram mean, delta-method error")
@@ -270,6 +282,14 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
     lo, hi = crys.config.deep_region
     for k in (1, 2):
         put(f"rho_crystal_deep_{k}", (rho[k], err[k]), f"{lo:g} <= h < {hi:g}, n_c rule '{crys.config.nc_rule_bulk}'")
+    put("pf_crystal_vs_amorphous", summary.shape_chi2(crys.forces.f_bulk, amor.forces.f_bulk),
+        "chi2/dof of the bulk P(f), f < 4, every contact; error sqrt(2/dof)")
+    for key, pick in PF_CRYSTAL_READINGS.items():
+        put(key, summary.shape_chi2(pick(crys), pick(amor)), "chi2/dof, f < 4; error sqrt(2/dof)")
+    put("pf_l2l_plateau", summary.plateau_ratio(amor.forces.f_l2l),
+        f"max P(f) on [0.3, 1.2] / P(f) on [0.1, 0.2], bottom rule '{amor.config.nc_rule_bottom}'")
+    put("pf_l2l_plateau_topological", summary.plateau_ratio(amor.force_readings.f_l2l_topological),
+        "max P(f) on [0.3, 1.2] / P(f) on [0.1, 0.2], topological bottom rule")
     t1 = table_one()
     alphas = []
     for _, row in t1.iterrows():
@@ -365,18 +385,31 @@ def rule_sensitivity(measurements: dict[str, EnsembleMeasurement]) -> pd.DataFra
     return pd.DataFrame(rows)
 
 
+DISTRIBUTIONS: dict[str, tuple[Callable[[EnsembleMeasurement], Histogram], float]] = {
+    "f_bulk": (lambda m: m.forces.f_bulk, summary.TAIL_FROM["f"]),
+    "f_l2l": (lambda m: m.forces.f_l2l, summary.TAIL_FROM["f"]),
+    "fz_bulk": (lambda m: m.forces.fz_bulk, summary.TAIL_FROM["fz"]),
+    "fz_l2l": (lambda m: m.forces.fz_l2l, summary.TAIL_FROM["fz"]),
+    "w_bulk": (lambda m: m.weights.w_bulk, summary.TAIL_FROM["w"]),
+    "w_bottom": (lambda m: m.weights.w_bottom, summary.TAIL_FROM["w"]),
+}
+"""The distributions the tables name: label -> (its histogram in a measurement, the start of its
+exponential tail fit)."""
+
+
 def tail_rates(measurements: dict[str, EnsembleMeasurement]) -> pd.DataFrame:
     """Exponential tail rates of P(f), P'(f_z), P(w) and P_{n_c}(w), with the fit ranges
     (summary.TAIL_FROM; the rate is per unit of the rescaled variable)."""
     rows = []
     for ens, m in measurements.items():
-        for name in ("f_bulk", "f_l2l", "fz_bulk", "fz_l2l", "w_bulk", "w_bottom"):
-            fit = summary.tail(m, name)
+        for name, (pick, x_lo) in DISTRIBUTIONS.items():
+            fit = summary.tail(pick(m), x_lo)
             rows.append({"ensemble": ens, "distribution": name, "n_c": "all", "rate": fit.rate,
                          "rate_err": fit.rate_err, "x_lo": fit.x_lo, "x_hi": fit.x_hi, "bins": fit.bins})
         for name in ("w_bulk", "w_bottom"):
+            pick, x_lo = DISTRIBUTIONS[name]
             for k in (1, 2, 3):
-                fit = summary.tail(m, name, n_c=k)
+                fit = summary.tail(pick(m), x_lo, n_c=k)
                 rows.append({"ensemble": ens, "distribution": name, "n_c": k, "rate": fit.rate,
                              "rate_err": fit.rate_err, "x_lo": fit.x_lo, "x_hi": fit.x_hi, "bins": fit.bins})
     return pd.DataFrame(rows)
@@ -447,8 +480,8 @@ def compare_runs(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
 
 
 SENSITIVITY_HISTOGRAMS = {"f_bulk": 4.0, "fz_bulk": 4.0, "w_bulk": 4.0, "w_bottom": 4.0, "f_l2l": 4.0}
-"""Histograms compared bin by bin by :func:`compare_measurements`, with the upper end
-(in units of the mean) of the compared range: beyond it the bins hold a few counts."""
+"""Distributions (:data:`DISTRIBUTIONS`) compared bin by bin by :func:`compare_measurements`, with
+the upper end (in units of the mean) of the compared range: beyond it the bins hold a few counts."""
 
 
 def compare_measurements(a: EnsembleMeasurement, b: EnsembleMeasurement) -> pd.DataFrame:
@@ -459,9 +492,10 @@ def compare_measurements(a: EnsembleMeasurement, b: EnsembleMeasurement) -> pd.D
 
     rows = []
     for name, x_max in SENSITIVITY_HISTOGRAMS.items():
-        chi2, dof = histogram_chi2(a.data[name], b.data[name], x_max)
+        pick, _ = DISTRIBUTIONS[name]
+        chi2, dof = histogram_chi2(pick(a), pick(b), x_max)
         rows.append({"quantity": f"P({name})", "statistic": "chi2/dof", "value": chi2 / max(dof, 1), "dof": dof})
-    (ca, ea), (cb, eb) = a.data["coordination_bulk"].mean(), b.data["coordination_bulk"].mean()
+    (ca, ea), (cb, eb) = a.weights.coordination_bulk.mean(), b.weights.coordination_bulk.mean()
     rows.append({"quantity": "<n_c + n_b> bulk", "statistic": "z", "value": float((cb[0] - ca[0]) / np.hypot(ea[0], eb[0])),
                  "dof": 1})
     return pd.DataFrame(rows)

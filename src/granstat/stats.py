@@ -209,6 +209,35 @@ class Means:
         return cls(np.asarray(d["values"], dtype=np.float64), np.asarray(d["index"], dtype=np.int64))
 
 
+
+@dataclass
+class Samples:
+    """Rows of per-item samples (e.g. one row per bottom particle), appended packing by packing;
+    merged by stacking, in order."""
+
+    rows: np.ndarray
+
+    @classmethod
+    def empty(cls, columns: int) -> Samples:
+        return cls(np.zeros((0, columns)))
+
+    def __len__(self) -> int:
+        return int(self.rows.shape[0])
+
+    def add(self, rows: np.ndarray) -> None:
+        self.rows = np.vstack([self.rows, rows])
+
+    def merge(self, other: Samples) -> Samples:
+        return Samples(np.vstack([self.rows, other.rows]))
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        return {"samples": self.rows}
+
+    @classmethod
+    def from_arrays(cls, d: dict) -> Samples:
+        return cls(np.asarray(d["samples"]))
+
+
 @dataclass(frozen=True)
 class TailFit:
     """``P(x) ~ A exp(-rate x)`` fitted on ``[x_lo, x_hi]``."""

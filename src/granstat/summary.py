@@ -1,6 +1,7 @@
-"""Ensemble-level results derived from an aggregated :class:`~granstat.analysis.EnsembleMeasurement`.
+"""Ensemble-level results derived from an aggregated :class:`~granstat.measurement.EnsembleMeasurement`.
 
-One function per result the paper reports; the figures (:mod:`granstat.plots`)
+One function per result the paper reports, reading the accumulators of
+:class:`~granstat.measurement.EnsembleMeasurement` (or one of their histograms); the figures (:mod:`granstat.plots`)
 and the comparison table (:mod:`granstat.reproduction`) both use them, so each
 number is computed in exactly one place.  Every result comes with a standard
 error from realization-to-realization scatter (see :mod:`granstat.stats`);
@@ -15,15 +16,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .analysis import EnsembleMeasurement
+from .measurement import EnsembleMeasurement
 from .stats import Histogram, TailFit, fit_exponential_tail
 from .theory import pfz_from_pf
 
 TAIL_FROM = {"f": 1.5, "fz": 1.0, "w": 1.5}
+"""Default lower end of the exponential tail fits of P(f), P'(f_z) and P(w) (in units of the mean)."""
 TAIL_WINDOWS = ((1.0, 0.5), (1.5, 1.0), (2.0, 1.5), (2.5, 2.0))
 """(start of the P(w) fit, start of the P'(f_z) fit): the windows over which Eq. (pwtails) is read;
 the second is :data:`TAIL_FROM`."""
-"""Lower end of the exponential tail fits (in units of the mean)."""
 
 
 @dataclass(frozen=True)
@@ -37,53 +38,50 @@ def rho_nc(m: EnsembleMeasurement, region: str, rule: str | None = None) -> tupl
     under ``rule`` (default: the configured rule of the region), with errors."""
     c = m.config
     rule = rule or (c.nc_rule_bulk if region == "bulk" else c.nc_rule_bottom)
-    h = m.data[f"rho_{region}_rules"]
-    dens, err = h.density()
+    dens, err = m.rules.region(region).density()
     g = c.variant_index(rule)
     return dens[g], err[g]
 
 
-def pdf(m: EnsembleMeasurement, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def pdf(h: Histogram) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(bin centres, density, error) of a 1-D histogram, or of the total of a
     grouped one (e.g. P(w) summed over n_c)."""
-    h: Histogram = m.data[name]
     dens, err = h.summed().density()
     return h.centers, dens, err
 
 
-def decomposition(m: EnsembleMeasurement, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Components rho_{n_c} P_{n_c}(w) of Eq. (pwdecomp): (centres, dens[n_c], err[n_c])."""
-    h: Histogram = m.data[name]
+def decomposition(h: Histogram) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Components rho_{n_c} P_{n_c}(w) of Eq. (pwdecomp) of a P(w) grouped by n_c:
+    (centres, dens[n_c], err[n_c])."""
     dens, err = h.density(h.total().sum())
     return h.centers, dens, err
 
 
-def pnc_rescaled(m: EnsembleMeasurement, name: str, n_c: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def pnc_rescaled(h: Histogram, n_c: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """P_{n_c}(w) rescaled to <w> = 1 (Fig. 6): x = w / <w>_{n_c}, density <w> P(<w> x)."""
-    h: Histogram = m.data[name]
     dens, err = h.density()
     mean = h.mean_value()[n_c]
     return h.centers / mean, dens[n_c] * mean, err[n_c] * mean
 
 
-def pdf_nc(m: EnsembleMeasurement, name: str, n_c: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """P_{n_c}(w), normalised on its own (w in units of the region's mean weight)."""
-    h: Histogram = m.data[name]
+def pdf_nc(h: Histogram, n_c: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """P_{n_c}(w) of a P(w) grouped by n_c, normalised on its own (w in units of the region's
+    mean weight)."""
     dens, err = h.density()
     return h.centers, dens[n_c], err[n_c]
 
 
-def mean_w_nc(m: EnsembleMeasurement, name: str) -> np.ndarray:
-    """<w>_{n_c} for each n_c (bin-centre mean)."""
-    return m.data[name].mean_value()
+def mean_w_nc(h: Histogram) -> np.ndarray:
+    """<w>_{n_c} for each n_c (bin-centre mean) of a P(w) grouped by n_c."""
+    return h.mean_value()
 
 
-def tail(m: EnsembleMeasurement, name: str, x_lo: float | None = None, n_c: int | None = None) -> TailFit:
-    """Exponential tail rate of a measured distribution (documented fit,
-    stats.fit_exponential_tail), of P_{n_c}(w) if ``n_c`` is given."""
-    x, dens, err = pdf(m, name) if n_c is None else pdf_nc(m, name, n_c)
-    kind = "fz" if name.startswith("fz") else name[0]
-    return fit_exponential_tail(x, dens, err, TAIL_FROM[kind] if x_lo is None else x_lo)
+def tail(h: Histogram, x_lo: float, n_c: int | None = None) -> TailFit:
+    """Exponential tail rate of a measured distribution from ``x_lo`` on (documented fit,
+    stats.fit_exponential_tail; :data:`TAIL_FROM` gives the default starts), of P_{n_c}(w)
+    if ``n_c`` is given."""
+    x, dens, err = pdf(h) if n_c is None else pdf_nc(h, n_c)
+    return fit_exponential_tail(x, dens, err, x_lo)
 
 
 def mean_from_hist(h: Histogram, mask: np.ndarray | None = None, fn=lambda x: x) -> Value:
@@ -100,10 +98,10 @@ def mean_from_hist(h: Histogram, mask: np.ndarray | None = None, fn=lambda x: x)
     return Value(mean, err)
 
 
-def peak_position(m: EnsembleMeasurement, name: str, lo: float = 0.2, hi: float = 2.0) -> Value:
+def peak_position(h: Histogram, lo: float = 0.2, hi: float = 2.0) -> Value:
     """Location of the maximum of P(f) (the paper's "small peak around f = 0.7"):
     weighted parabola through the bins within 0.3 of the highest bin in [lo, hi]."""
-    x, dens, err = pdf(m, name)
+    x, dens, err = pdf(h)
     sel = (x >= lo) & (x <= hi)
     k = np.flatnonzero(sel)[np.argmax(dens[sel])]
     near = np.abs(x - x[k]) <= 0.3 + 1e-9
@@ -117,6 +115,28 @@ def peak_position(m: EnsembleMeasurement, name: str, lo: float = 0.2, hi: float 
     return Value(float(peak), float(np.sqrt(grad @ cov @ grad)))
 
 
+def shape_chi2(a: Histogram, b: Histogram, x_max: float = 4.0) -> Value:
+    """chi^2/dof of two measured distributions below ``x_max`` (:func:`granstat.stats.histogram_chi2`),
+    with the error ``sqrt(2 / dof)`` of chi^2/dof for one distribution: "indistinguishable" is 1."""
+    from .stats import histogram_chi2
+
+    chi2, dof = histogram_chi2(a, b, x_max)
+    return Value(chi2 / max(dof, 1), float(np.sqrt(2.0 / max(dof, 1))))
+
+
+def plateau_ratio(h: Histogram, peak: tuple[float, float] = (0.3, 1.2), low: tuple[float, float] = (0.1, 0.2)) -> Value:
+    """Height of the maximum of P(f) in ``peak`` over its mean height in ``low`` (Sec. II-B: the bulk
+    P(f) has a small peak, the layer-to-layer one "becomes a plateau": a ratio of 1); error from
+    the two bins' errors."""
+    x, dens, err = pdf(h)
+    in_peak = (x >= peak[0]) & (x <= peak[1])
+    k = np.flatnonzero(in_peak)[np.argmax(dens[in_peak])]
+    in_low = (x >= low[0]) & (x <= low[1])
+    lo, lo_err = float(dens[in_low].mean()), float(np.sqrt(np.sum(err[in_low] ** 2)) / in_low.sum())
+    ratio = float(dens[k] / lo)
+    return Value(ratio, float(ratio * np.hypot(err[k] / dens[k], lo_err / lo)))
+
+
 RESCALINGS = ("realization", "ensemble")
 """How forces and weights are rescaled within a slice (Sec. II-B; the paper's words allow both):
 by the slice's mean in each realization (granstat's default), or over the whole ensemble."""
@@ -127,12 +147,13 @@ def slice_profile(m: EnsembleMeasurement, rescaling: str = "realization") -> dic
     ``rescaling="ensemble"`` divides by the slice's mean over all realizations: then
     <x^2> = <X^2>_slice / <X>_slice^2 over the pooled samples, with a jackknife error over
     realizations."""
-    cnt, _ = m.data["slice_particles"].mean()
+    sl = m.slices
+    cnt, _ = sl.slice_particles.mean()
     if rescaling == "realization":
-        w2, w2e = m.data["slice_w2"].mean()
-        f2, f2e = m.data["slice_f2"].mean()
+        w2, w2e = sl.slice_w2.mean()
+        f2, f2e = sl.slice_f2.mean()
     elif rescaling == "ensemble":
-        (w2, w2e), (f2, f2e) = (_pooled_second_moment(m.data[k]) for k in ("slice_raw_w", "slice_raw_f"))
+        (w2, w2e), (f2, f2e) = (_pooled_second_moment(raw) for raw in (sl.slice_raw_w, sl.slice_raw_f))
     else:
         raise ValueError(f"unknown rescaling {rescaling!r}; choose one of {RESCALINGS}")
     h = np.arange(w2.size) + 0.5
@@ -164,7 +185,7 @@ over 1-d columns of the highest particle centre (granstat's default), or the hig
 def top_surface(m: EnsembleMeasurement, definition: str = "column-mean") -> Value:
     if definition not in TOP_SURFACES:
         raise ValueError(f"unknown top-surface definition {definition!r}; choose one of {TOP_SURFACES}")
-    v, e = m.data["top_surface" if definition == "column-mean" else "top_surface_max"].mean()
+    v, e = (m.slices.top_surface if definition == "column-mean" else m.slices.top_surface_max).mean()
     return Value(float(v[0]), float(e[0]))
 
 
@@ -203,20 +224,20 @@ def relaxation_depth(m: EnsembleMeasurement, key: str, fraction: float = 0.9, re
 
 def pfz_prediction(m: EnsembleMeasurement, fz: np.ndarray) -> np.ndarray:
     """Eq. (pfzdiv) applied to the measured bulk P(f) (the solid line of Fig. 4)."""
-    h: Histogram = m.data["f_bulk"]
+    h = m.forces.f_bulk
     dens, _ = h.density()
     return pfz_from_pf(fz, (h.edges, dens))
 
 
 def ncnb_table(m: EnsembleMeasurement, kmax: int = 4) -> tuple[np.ndarray, np.ndarray]:
     """rho_{n_c n_b} in the bulk (Table II), every contact counted: (fractions, errors), [n_c, n_b]."""
-    h: Histogram = m.data["ncnb_bulk"]
+    h = m.weights.ncnb_bulk
     dens, err = h.density(h.total().sum())
     return dens[: kmax + 1, : kmax + 1], err[: kmax + 1, : kmax + 1]
 
 
 def coordination(m: EnsembleMeasurement) -> Value:
-    v, e = m.data["coordination_bulk"].mean()
+    v, e = m.weights.coordination_bulk.mean()
     return Value(float(v[0]), float(e[0]))
 
 
@@ -229,17 +250,20 @@ def tails_check(m: EnsembleMeasurement, region: str, w_from: float | None = None
     (f_z histograms are in units of <F>, so alpha = rate * <f_z>).  For the
     bottom, P'(f_z) of the layer-to-layer forces is used.  The fits start at
     ``w_from`` and ``fz_from`` (default :data:`TAIL_FROM`)."""
-    src = "bulk" if region == "bulk" else "l2l"
-    fz_fit = tail(m, f"fz_{src}", fz_from)
-    fz_mean, fz_mean_e = m.data[f"fz_mean_{src}"].mean()
+    if region not in ("bulk", "bottom"):
+        raise ValueError(f"unknown region {region!r}; choose 'bulk' or 'bottom'")
+    bulk = region == "bulk"
+    fz_fit = tail(m.forces.fz_bulk if bulk else m.forces.fz_l2l, TAIL_FROM["fz"] if fz_from is None else fz_from)
+    fz_mean, fz_mean_e = (m.forces.fz_mean_bulk if bulk else m.forces.fz_mean_l2l).mean()
     alpha = fz_fit.rate * fz_mean[0]
     alpha_err = float(np.hypot(fz_fit.rate_err * fz_mean[0], fz_fit.rate * fz_mean_e[0]))
-    w_fit = tail(m, f"w_{region}", w_from)
+    w_hist = m.weights.w_bulk if bulk else m.weights.w_bottom
+    w_fit = tail(w_hist, TAIL_FROM["w"] if w_from is None else w_from)
     rho, rho_e = rho_nc(m, region)
     nc = np.arange(rho.size)
     mean_nc = float(np.sum(rho * nc))
     mean_nc_e = float(np.sqrt(np.sum((rho_e * nc) ** 2)))
-    wmean = mean_w_nc(m, f"w_{region}")
+    wmean = mean_w_nc(w_hist)
     n_eff = float(np.nansum(rho[1:] * wmean[1:]) / wmean[1]) if wmean[1] > 0 else np.nan
     return {"alpha": Value(alpha, alpha_err), "gamma": Value(w_fit.rate, w_fit.rate_err),
             "mean_nc": Value(mean_nc, mean_nc_e), "alpha_mean_nc": Value(alpha * mean_nc, alpha_err * mean_nc),
@@ -260,7 +284,7 @@ def paper_numbers(m: EnsembleMeasurement, kmax: int = 4) -> dict[str, tuple[np.n
     out["table2_pct"] = (100 * frac, 100 * err)
     for name, v in (("coordination_bulk", coordination(m)), ("top_surface", top_surface(m)),
                     ("f2_bulk", bulk_value(m, "f2")), ("w2_bulk", bulk_value(m, "w2")),
-                    ("pf_peak", peak_position(m, "f_bulk"))):
+                    ("pf_peak", peak_position(m.forces.f_bulk))):
         out[name] = (np.array(v.value), np.array(v.err))
     return out
 
@@ -293,7 +317,7 @@ def depth_profile(m: EnsembleMeasurement, kmax: int = 4) -> dict[str, np.ndarray
     realization), ``rho`` and ``rho_err`` (bins, kmax + 1), ``coordination`` and its error.
     Bins holding fewer than one particle per realization are NaN."""
     edges = m.config.depth_edges
-    nc, ncnb = m.data["nc_depth"], m.data["ncnb_depth"]
+    nc, ncnb = m.depth.nc_depth, m.depth.ncnb_depth
     nb = edges.size - 1
     dens, err = nc.density()
     count = nc.total() / max(nc.realizations, 1)
@@ -312,5 +336,5 @@ def depth_profile(m: EnsembleMeasurement, kmax: int = 4) -> dict[str, np.ndarray
 
 def rho_deep(m: EnsembleMeasurement) -> tuple[np.ndarray, np.ndarray]:
     """rho_{n_c} (bulk n_c rule) in ``analysis.deep_region`` (default 1 <= h < 10, above the bottom layer)."""
-    dens, err = m.data["rho_deep"].density()
+    dens, err = m.depth.rho_deep.density()
     return dens[0], err[0]

@@ -56,6 +56,9 @@ properties:
       steps_per_collision: {type: number, exclusiveMinimum: 0, description: "time steps per Hertz collision time of the stiffest impact (optional; default 20)"}
       skin: {type: number, exclusiveMinimum: 0, description: "Verlet-list skin, d (optional; default 0.3)"}
       gas_spacing: {type: number, minimum: 1, description: "lattice spacing of the initial gas in units of 2 r_max (optional; default 1.25)"}
+      gas: {enum: [lattice, random], description: "positions of the initial gas: a jittered square lattice, or uniform and non-overlapping in the same box (optional; default random)"}
+      adaptive_dt: {type: boolean, description: "MD step from the fastest impact the Verlet list allows, instead of the worst case of the whole fall (optional; default true)"}
+      floor_damping: {type: number, minimum: 0, description: "tangential damping of the floor contact in units of its normal damping; zero at rest (optional; default 0)"}
       gas_speed: {type: number, minimum: 0, description: "standard deviation of each initial velocity component (optional; default 0.5)"}
       ke_tol: {type: number, exclusiveMinimum: 0, description: "static criterion, kinetic energy per particle in m g d (optional; default 1e-12)"}
       force_tol: {type: number, exclusiveMinimum: 0, description: "static criterion, max |net force| / (m g) (optional; default 1e-4)"}

@@ -5,7 +5,7 @@ from _common import rule_log
 with rule_log(snakemake) as log:
     from functools import reduce
 
-    from granstat.analysis import EnsembleMeasurement
+    from granstat.measurement import EnsembleMeasurement
 
     parts = [EnsembleMeasurement.load(p) for p in snakemake.input]
     total = reduce(EnsembleMeasurement.merge, parts)

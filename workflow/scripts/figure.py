@@ -4,7 +4,7 @@ from _common import rule_log
 
 with rule_log(snakemake) as log:
     from granstat import plots
-    from granstat.analysis import EnsembleMeasurement
+    from granstat.measurement import EnsembleMeasurement
     from granstat.io import read_packings, read_qmodel
 
     inp = snakemake.input

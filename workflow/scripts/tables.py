@@ -7,7 +7,7 @@ with rule_log(snakemake) as log:
     import yaml
 
     from granstat import reproduction
-    from granstat.analysis import EnsembleMeasurement
+    from granstat.measurement import EnsembleMeasurement
     from granstat.io import atomic_output, read_qmodel
 
     inp = snakemake.input

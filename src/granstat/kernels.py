@@ -1,0 +1,587 @@
+"""The packing engine's numba kernels and the named structures they share.
+
+:mod:`granstat.engine` holds the physics parameters and the Python API; this module holds the
+compiled stepping loop it drives.  The design follows jax-md's minimisers: the loop reads
+*immutable settings* (a typed named tuple of scalars, :class:`KernelSettings`) and advances a
+*named mutable state* (a one-element record array of dtype :data:`KERNEL_STATE`), and returns a
+:class:`Status` code, so that everything the loop knows survives a return and a call with the same
+arguments continues where it stopped.
+
+Structures
+----------
+* :class:`Grains` -- the per-particle arrays (positions, velocities, radius, mass, the Hertz
+  prefactor of the wall contact); the kernels update positions and velocities in place.
+* :class:`VerletList` -- a half Verlet list (pairs ``j > i``) in CSR form with per-pair constants
+  (image shift, sum of radii, Hertz prefactor).
+* :class:`KernelSettings` -- every scalar the loop reads, derived from
+  :class:`granstat.engine.PackingParams` by :func:`granstat.engine.kernel_settings`.
+* :data:`KERNEL_STATE` -- ``dt``, FIRE's ``alpha``, the last static measures, the step and phase
+  counters, and ``mid_step`` (an overflow of the Verlet list returned between drift and force).
+
+Forces and the time step are documented in :mod:`granstat.engine`; the shared physics (the Hertz
+prefactor, the reduced radius, the periodic minimum image) are the ufuncs of
+:mod:`granstat.units`, which compile into these kernels and are the same functions the analysis
+calls on arrays.  All kernels are compiled without ``fastmath`` and are single-threaded, so a
+trajectory is the same to the last bit on every machine and core count.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from typing import NamedTuple
+
+import numba
+import numpy as np
+
+from . import units
+from .units import hertz_prefactor, minimum_image, reduced_radius
+
+
+class Status(enum.IntEnum):
+    """Exit codes of the stepping kernel :func:`run`."""
+
+    STATIC = 0
+    """The static criterion held at ``hold_checks`` consecutive checks."""
+    STEP_CAP = 1
+    """``max_steps`` reached first."""
+    NAN = 2
+    """Blew up: NaN in the state."""
+    LEFT_BOX = 3
+    """Blew up: a particle fell through the floor or flew above the ceiling."""
+    NB_OVERFLOW = 4
+    """The Verlet list outgrew its buffers; called again with larger ones, the kernel resumes exactly."""
+
+
+class Phase(enum.IntEnum):
+    """What the stepping loop is doing."""
+
+    MD = 0
+    """Damped molecular dynamics (deposition and settling)."""
+    FIRE = 1
+    """FIRE relaxation of the conservative energy."""
+
+
+# numba freezes module globals as compile-time constants
+_GRAVITY = units.GRAVITY
+_STATIC, _STEP_CAP, _NAN, _LEFT_BOX, _NB_OVERFLOW = (int(v) for v in Status)
+_PHASE_MD, _PHASE_FIRE = int(Phase.MD), int(Phase.FIRE)
+
+
+class Grains(NamedTuple):
+    """Per-particle arrays (float64, length N); ``x`` and ``z`` are centre positions."""
+
+    x: np.ndarray
+    z: np.ndarray
+    vx: np.ndarray
+    vz: np.ndarray
+    radius: np.ndarray
+    mass: np.ndarray
+    kn_wall: np.ndarray
+    """Hertz prefactor ``k_n`` of the particle's contact with the flat wall (``R_eff = r``)."""
+
+
+class VerletList(NamedTuple):
+    """Half Verlet list: the partners of ``i`` are ``j[start[i]:start[i + 1]]``, all ``> i``."""
+
+    start: np.ndarray
+    j: np.ndarray
+    shift: np.ndarray
+    """Periodic image shift in x added to ``x[j]``."""
+    sum_radii: np.ndarray
+    kn: np.ndarray
+    """Hertz prefactor of the pair."""
+
+
+
+class KernelSettings(NamedTuple):
+    """Every scalar the stepping loop reads (units of :mod:`granstat.units`)."""
+
+    width: float
+    skin: float
+    e_star: float
+    damping_time: float
+    """``A`` of the viscoelastic force law."""
+    floor_damping_time: float
+    """Time constant of the floor's tangential damping (0: none)."""
+    dt_md: float
+    """MD step (the fixed one; the cap of the adaptive one)."""
+    adaptive_dt: bool
+    """MD step from the largest relative speed in the Verlet list, capped at ``dt_md``."""
+    collision_time_unit: float
+    """Adaptive step: ``dt = collision_time_unit * v_rel^{-1/5}`` (the Hertz collision time of the
+    stiffest pair over ``steps_per_collision``, at unit impact speed)."""
+    fire: bool
+    """The ``fire`` protocol: FIRE takes over once the deposit has settled."""
+    settle_ke: float
+    ke_tol: float
+    force_tol: float
+    hold_checks: int
+    check_every: int
+    max_steps: int
+    z_ceiling: float
+    fire_dt_max: float
+    fire_dt_min: float
+    fire_alpha0: float
+    fire_f_inc: float
+    fire_f_dec: float
+    fire_f_alpha: float
+    fire_n_min: int
+
+
+KERNEL_STATE = np.dtype([
+    ("dt", np.float64),
+    ("alpha", np.float64),
+    ("kinetic_energy", np.float64),
+    ("force_residual", np.float64),
+    ("steps", np.int64),
+    ("phase", np.int64),
+    ("hold", np.int64),
+    ("n_positive", np.int64),
+    ("rebuilds", np.int64),
+    ("fire_start", np.int64),
+    ("fall_end", np.int64),
+    ("mid_step", np.int64),
+])
+"""The stepping loop's mutable state (a record array of length 1): step ``dt``, FIRE's ``alpha``,
+the last static measures (kinetic energy per particle, max force residual), the step counter,
+the :class:`Phase`, the number of consecutive checks that held, FIRE's count of downhill steps,
+the Verlet-list rebuilds, the step at which FIRE started, the first check at which no particle
+fell faster than :data:`FALL_SPEED` (the end of the fall; a diagnostic), and whether a call returned between drift and force (:attr:`Status.NB_OVERFLOW`)."""
+
+
+def new_state(dt: float, alpha: float) -> np.ndarray:
+    """A fresh :data:`KERNEL_STATE` at step 0 in the MD phase."""
+    state = np.zeros(1, dtype=KERNEL_STATE)
+    state[0]["dt"] = dt
+    state[0]["alpha"] = alpha
+    state[0]["kinetic_energy"] = np.inf
+    state[0]["force_residual"] = np.inf
+    return state
+
+
+def verlet_buffers(n: int, capacity: int) -> VerletList:
+    """Empty Verlet-list buffers for ``n`` particles and at most ``capacity`` pairs."""
+    return VerletList(np.zeros(n + 1, np.int64), np.zeros(capacity, np.int64), np.zeros(capacity),
+                      np.zeros(capacity), np.zeros(capacity))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def build_neighbors(g, nb, width, skin, e_star, x_ref, z_ref):
+    """Half Verlet list (j > i) from a cell list; periodic in x.
+
+    Wraps ``x`` into [0, width) first.  The lateral image shift of each pair is
+    stored, so the list stays valid while particles move less than skin/2.
+    Returns the number of pairs, or -1 if the buffers of ``nb`` are too small.
+
+    The cells are a counting sort: the members of each cell lie contiguously
+    in *descending* index order, so the scan for partners ``j > i`` in a cell
+    stops at the first ``j <= i``.  The pairs of each ``i`` come in a fixed
+    order (cell offsets dz, dx = -1, 0, 1, then descending ``j``), which fixes
+    the summation order of the forces and so the trajectory, bit for bit.
+    """
+    x, z, r = g.x, g.z, g.radius
+    n = x.shape[0]
+    r_max = 0.0
+    z_lo = 1e300
+    z_hi = -1e300
+    for i in range(n):
+        xi = x[i]
+        # one period at most since the last rebuild; the branches give the same bits as %
+        if xi < 0.0 and xi >= -width:
+            xi += width
+        elif xi >= width and xi < 2.0 * width:
+            xi -= width
+        elif not (0.0 <= xi < width):
+            xi = xi % width
+        x[i] = xi
+        x_ref[i] = xi
+        z_ref[i] = z[i]
+        if r[i] > r_max:
+            r_max = r[i]
+        if z[i] < z_lo:
+            z_lo = z[i]
+        if z[i] > z_hi:
+            z_hi = z[i]
+    cell = 2.0 * r_max + skin
+    ncx = int(width // cell)
+    cw = width / ncx
+    ncz = int((z_hi - z_lo) // cell) + 1
+    ncell = ncx * ncz
+    cell_start = np.zeros(ncell + 1, dtype=np.int64)
+    members = np.empty(n, dtype=np.int64)
+    cx = np.empty(n, dtype=np.int64)
+    cz = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        ix = int(x[i] / cw)
+        if ix >= ncx:
+            ix = ncx - 1
+        iz = int((z[i] - z_lo) / cell)
+        if iz >= ncz:
+            iz = ncz - 1
+        cx[i] = ix
+        cz[i] = iz
+        cell_start[iz * ncx + ix + 1] += 1
+    for c in range(ncell):
+        cell_start[c + 1] += cell_start[c]
+    fill = cell_start[:-1].copy()
+    for i in range(n - 1, -1, -1):
+        c = cz[i] * ncx + cx[i]
+        members[fill[c]] = i
+        fill[c] += 1
+    cap = nb.j.shape[0]
+    k = 0
+    for i in range(n):
+        nb.start[i] = k
+        xi = x[i]
+        zi = z[i]
+        ri = r[i]
+        for dzc in range(-1, 2):
+            jz = cz[i] + dzc
+            if jz < 0 or jz >= ncz:
+                continue
+            for dxc in range(-1, 2):
+                jx = cx[i] + dxc
+                shift = 0.0
+                if jx < 0:
+                    jx += ncx
+                    shift = -width
+                elif jx >= ncx:
+                    jx -= ncx
+                    shift = width
+                c = jz * ncx + jx
+                for a in range(cell_start[c], cell_start[c + 1]):
+                    j = members[a]
+                    if j <= i:
+                        break
+                    dx = x[j] + shift - xi
+                    dz = z[j] - zi
+                    rc = ri + r[j] + skin
+                    if dx * dx + dz * dz < rc * rc:
+                        if k >= cap:
+                            return -1
+                        nb.j[k] = j
+                        nb.shift[k] = shift
+                        nb.sum_radii[k] = ri + r[j]
+                        nb.kn[k] = hertz_prefactor(e_star, reduced_radius(ri, r[j]))
+                        k += 1
+    nb.start[n] = k
+    return k
+
+
+@numba.njit(cache=True, error_model="numpy")
+def forces(g, nb, a_damp, a_floor, fx, fz):
+    """Total force (contacts, wall, gravity) on every particle, into ``fx, fz``.
+
+    With ``a_damp = a_floor = 0`` this is the elastic force plus gravity, the
+    quantity whose balance defines a static packing; ``a_floor`` is the time
+    constant of the floor's tangential damping ``-k_n delta^{1/2} a_floor v_x``.
+    """
+    _forces(g.x, g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.j, nb.shift, nb.sum_radii, nb.kn,
+            a_damp, a_floor, fx, fz)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _forces(x, z, vx, vz, r, m, kn_wall, start, pj, shift, sum_radii, kn, a_damp, a_floor, fx, fz):
+    """:func:`forces` on the bare arrays: the pair loop, written once, with the summation order
+    of the Verlet list (which fixes the trajectory bit for bit)."""
+    n = x.shape[0]
+    for i in range(n):
+        fx[i] = 0.0
+        fz[i] = 0.0
+    for i in range(n):
+        xi = x[i]
+        zi = z[i]
+        vxi = vx[i]
+        vzi = vz[i]
+        fxi = 0.0
+        fzi = -m[i] * _GRAVITY
+        for k in range(start[i], start[i + 1]):
+            j = pj[k]
+            dx = x[j] + shift[k] - xi
+            dz = z[j] - zi
+            d2 = dx * dx + dz * dz
+            s = sum_radii[k]
+            if d2 < s * s:
+                d = math.sqrt(d2)
+                delta = s - d
+                nx = dx / d
+                nz = dz / d
+                # rate of overlap growth: d(delta)/dt = -(v_j - v_i) . n
+                vn = (vx[j] - vxi) * nx + (vz[j] - vzi) * nz
+                fn = kn[k] * math.sqrt(delta) * (delta - a_damp * vn)
+                if fn > 0.0:
+                    fxi -= fn * nx
+                    fzi -= fn * nz
+                    fx[j] += fn * nx
+                    fz[j] += fn * nz
+        delta = r[i] - zi
+        if delta > 0.0:
+            fn = kn_wall[i] * math.sqrt(delta) * (delta - a_damp * vzi)
+            if fn > 0.0:
+                fzi += fn
+            if a_floor > 0.0:
+                fxi -= kn_wall[i] * math.sqrt(delta) * a_floor * vxi
+        fx[i] += fxi
+        fz[i] += fzi
+
+
+@numba.njit(cache=True, error_model="numpy")
+def fastest_impact_squared(g, nb, wall_reach):
+    """The square of the fastest impact the coming steps can see, the adaptive time step's input:
+    the largest relative speed ``|v_j - v_i|`` over the Verlet list (a pair not in the list cannot
+    touch before the next rebuild) and the largest downward speed of a particle less than
+    ``wall_reach`` above the wall."""
+    x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius
+    v2_max = 0.0
+    for i in range(x.shape[0]):
+        vxi = vx[i]
+        vzi = vz[i]
+        for k in range(nb.start[i], nb.start[i + 1]):
+            j = nb.j[k]
+            dvx = vx[j] - vxi
+            dvz = vz[j] - vzi
+            dv2 = dvx * dvx + dvz * dvz
+            if dv2 > v2_max:
+                v2_max = dv2
+        if vzi < 0.0 and z[i] - r[i] < wall_reach and vzi * vzi > v2_max:
+            v2_max = vzi * vzi
+    return v2_max
+
+
+@numba.njit(cache=True, error_model="numpy")
+def static_measures(g, nb, fx_el, fz_el):
+    """(kinetic energy per particle, max_i |F_el,i + m_i g| / (m_i g))."""
+    n = g.x.shape[0]
+    forces(g, nb, 0.0, 0.0, fx_el, fz_el)
+    m, vx, vz = g.mass, g.vx, g.vz
+    ke = 0.0
+    res = 0.0
+    for i in range(n):
+        ke += 0.5 * m[i] * (vx[i] * vx[i] + vz[i] * vz[i])
+        ri = math.sqrt(fx_el[i] * fx_el[i] + fz_el[i] * fz_el[i]) / m[i]
+        if ri > res:
+            res = ri
+    return ke / n, res
+
+
+IMPACT_EVERY = 10
+"""The adaptive MD step is recomputed every ``IMPACT_EVERY`` steps and after every rebuild of the
+Verlet list.  In between, relative speeds change by ``g dt`` per step, or by a collision, which
+at most doubles the speed of a grain and so shortens the collision time by ``2^{-1/5}``: the
+``steps_per_collision`` steps per collision become at least 17."""
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _adaptive_step(g, nb, s):
+    """The MD step for the fastest impact the Verlet list allows (``t_c / steps_per_collision``
+    at ``v_rel``), capped at ``dt_md``."""
+    v2_max = fastest_impact_squared(g, nb, s.skin)
+    if v2_max <= 0.0:
+        return s.dt_md
+    dt = s.collision_time_unit * math.pow(v2_max, -0.1)
+    return dt if dt < s.dt_md else s.dt_md
+
+
+FALL_SPEED = math.sqrt(2.0 * units.GRAVITY)
+"""Speed of a free fall through one diameter: the fall of the gas has ended at the first check
+at which no particle falls faster (``fall_end`` of :data:`KERNEL_STATE`)."""
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _fastest_fall(vz):
+    v = 0.0
+    for i in range(vz.shape[0]):
+        if -vz[i] > v:
+            v = -vz[i]
+    return v
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _blew_up(g, z_ceiling):
+    """:attr:`Status.NAN`, :attr:`Status.LEFT_BOX`, or -1 if the state is sound."""
+    x, z, vz, r = g.x, g.z, g.vz, g.radius
+    for i in range(x.shape[0]):
+        if not (z[i] == z[i]) or not (x[i] == x[i]) or not (vz[i] == vz[i]):
+            return _NAN
+        if z[i] < -r[i] or z[i] > z_ceiling:
+            return _LEFT_BOX
+    return -1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def run(g, nb, s, state):
+    """Advance the packing until static, the step cap, or a blow-up; returns a :class:`Status`.
+
+    ``g`` (:class:`Grains`) and ``state`` (:data:`KERNEL_STATE`) are advanced in place.  A
+    Verlet-list overflow returns after the drift of a step with ``mid_step = 1`` and every other
+    piece of state saved; called again with larger buffers ``nb``, the kernel rebuilds the list
+    and finishes that step, so an overflow changes nothing (tested).
+    """
+    st = state[0]
+    x, z, vx, vz, r, m, kn_wall = g
+    n = x.shape[0]
+    fx = np.zeros(n)
+    fz = np.zeros(n)
+    fxe = np.zeros(n)
+    fze = np.zeros(n)
+    x_ref = np.empty(n)
+    z_ref = np.empty(n)
+    inv_m = 1.0 / m
+    half_skin2 = 0.25 * s.skin * s.skin
+    if build_neighbors(g, nb, s.width, s.skin, s.e_star, x_ref, z_ref) < 0:
+        return _NB_OVERFLOW
+    st.rebuilds += 1
+    mid_step = st.mid_step == 1
+    st.mid_step = 0
+    fresh_list = True
+    if not mid_step:
+        md = st.phase == _PHASE_MD
+        forces(g, nb, s.damping_time if md else 0.0, s.floor_damping_time if md else 0.0, fx, fz)
+    dt = st.dt
+    alpha = st.alpha
+    while st.steps < s.max_steps:
+        if mid_step:  # resuming after an overflow: the half kick and drift of this step are done
+            mid_step = False
+        else:
+            if st.phase == _PHASE_MD:
+                if not s.adaptive_dt:
+                    dt = s.dt_md
+                elif fresh_list or st.steps % IMPACT_EVERY == 0:
+                    dt = _adaptive_step(g, nb, s)
+                    fresh_list = False
+            # --- velocity Verlet: half kick, drift ---
+            need = False
+            for i in range(n):
+                vx[i] += 0.5 * dt * fx[i] * inv_m[i]
+                vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+                x[i] += dt * vx[i]
+                z[i] += dt * vz[i]
+                ddx = x[i] - x_ref[i]
+                ddz = z[i] - z_ref[i]
+                if ddx * ddx + ddz * ddz > half_skin2:
+                    need = True
+            if need:
+                bad = _blew_up(g, s.z_ceiling)
+                if bad >= 0:
+                    st.dt = dt
+                    return bad
+                if build_neighbors(g, nb, s.width, s.skin, s.e_star, x_ref, z_ref) < 0:
+                    st.dt = dt
+                    st.alpha = alpha
+                    st.mid_step = 1
+                    return _NB_OVERFLOW
+                st.rebuilds += 1
+                fresh_list = True
+        # FIRE minimises the conservative energy: no viscous term in that phase
+        md = st.phase == _PHASE_MD
+        forces(g, nb, s.damping_time if md else 0.0, s.floor_damping_time if md else 0.0, fx, fz)
+        for i in range(n):
+            vx[i] += 0.5 * dt * fx[i] * inv_m[i]
+            vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+        st.steps += 1
+        # --- FIRE velocity mixing ---
+        if st.phase == _PHASE_FIRE:
+            p = 0.0
+            vv = 0.0
+            ff = 0.0
+            for i in range(n):
+                p += fx[i] * vx[i] + fz[i] * vz[i]
+                vv += vx[i] * vx[i] + vz[i] * vz[i]
+                ff += fx[i] * fx[i] + fz[i] * fz[i]
+            if p > 0.0:
+                scale = alpha * math.sqrt(vv / ff) if ff > 0.0 else 0.0
+                for i in range(n):
+                    vx[i] = (1.0 - alpha) * vx[i] + scale * fx[i]
+                    vz[i] = (1.0 - alpha) * vz[i] + scale * fz[i]
+                st.n_positive += 1
+                if st.n_positive > s.fire_n_min:
+                    dt = min(dt * s.fire_f_inc, s.fire_dt_max)
+                    alpha *= s.fire_f_alpha
+            else:
+                # uphill: step back half a step, stop, shrink dt but not below dt_min (FIRE 2.0)
+                st.n_positive = 0
+                for i in range(n):
+                    x[i] -= 0.5 * dt * vx[i]
+                    z[i] -= 0.5 * dt * vz[i]
+                    vx[i] = 0.0
+                    vz[i] = 0.0
+                dt = max(dt * s.fire_f_dec, s.fire_dt_min)
+                alpha = s.fire_alpha0
+        # --- checks ---
+        if st.steps % s.check_every == 0:
+            bad = _blew_up(g, s.z_ceiling)
+            if bad >= 0:
+                st.dt = dt
+                return bad
+            if st.fall_end == 0 and _fastest_fall(vz) < FALL_SPEED:
+                st.fall_end = st.steps
+            ke, res = static_measures(g, nb, fxe, fze)
+            st.kinetic_energy = ke
+            st.force_residual = res
+            if st.phase == _PHASE_MD and s.fire:
+                if ke < s.settle_ke:
+                    st.hold += 1
+                else:
+                    st.hold = 0
+                if st.hold >= s.hold_checks:
+                    st.phase = _PHASE_FIRE
+                    st.hold = 0
+                    st.n_positive = 0
+                    st.fire_start = st.steps
+                    alpha = s.fire_alpha0
+                    dt = s.dt_md
+            else:
+                if ke < s.ke_tol and res < s.force_tol:
+                    st.hold += 1
+                else:
+                    st.hold = 0
+                if st.hold >= s.hold_checks:
+                    st.dt = dt
+                    st.alpha = alpha
+                    return _STATIC
+    st.dt = dt
+    st.alpha = alpha
+    return _STEP_CAP
+
+
+@numba.njit(cache=True, error_model="numpy")
+def contacts(x, z, r, e_star, width):
+    """All overlapping pairs (i < j) with the elastic force on i by j, from the
+    positions alone (no Verlet list); pairs are found by a sweep in z."""
+    n = x.shape[0]
+    order = np.argsort(z)
+    r_max = r.max()
+    pairs_i = []
+    pairs_j = []
+    fxs = []
+    fzs = []
+    for a in range(n):
+        i = order[a]
+        for b in range(a + 1, n):
+            j = order[b]
+            if z[j] - z[i] > 2.0 * r_max:
+                break
+            dx = minimum_image(x[j] - x[i], width)
+            dz = z[j] - z[i]
+            s = r[i] + r[j]
+            d2 = dx * dx + dz * dz
+            if d2 < s * s:
+                d = math.sqrt(d2)
+                delta = s - d
+                fn = hertz_prefactor(e_star, reduced_radius(r[i], r[j])) * delta * math.sqrt(delta)
+                lo, hi, sign = (i, j, 1.0) if i < j else (j, i, -1.0)
+                # force on i by j is -fn * n_ij, with n_ij from i to j
+                pairs_i.append(lo)
+                pairs_j.append(hi)
+                fxs.append(-sign * fn * dx / d)
+                fzs.append(-sign * fn * dz / d)
+    m_pairs = len(pairs_i)
+    cp = np.empty((m_pairs, 2), dtype=np.int32)
+    cf = np.empty((m_pairs, 2), dtype=np.float64)
+    for k in range(m_pairs):
+        cp[k, 0] = pairs_i[k]
+        cp[k, 1] = pairs_j[k]
+        cf[k, 0] = fxs[k]
+        cf[k, 1] = fzs[k]
+    return cp, cf
