@@ -115,14 +115,15 @@ class PackingParams:
     from ever reaching ``ke_tol``).  Acts in MD only, like the normal damping."""
     steps_per_collision: float = 20.0
     """Time steps per Hertz collision time of the stiffest impact."""
-    adaptive_dt: bool = False
+    adaptive_dt: bool = True
     """MD step from the fastest impact the Verlet list allows at each step (see the module
     docstring); ``False``: the fixed step ``dt`` of the worst-case impact of the whole fall."""
     skin: float = 0.3
     """Verlet-list skin."""
-    gas_spacing: float = 1.25
-    """Lattice spacing of the initial gas, in units of ``2 r_max``."""
-    gas: str = "lattice"
+    gas_spacing: float = 3.0
+    """Mean spacing of the initial gas (the lattice spacing of the ``lattice`` gas), in units of
+    ``2 r_max``: 3.0 is the dilute limit of the bulk contact statistics (README, Preparation)."""
+    gas: str = "random"
     """Positions of the initial gas: ``"lattice"`` (a jittered square lattice of spacing
     ``gas_spacing * 2 r_max``) or ``"random"`` (uniform, non-overlapping, in the same box at the
     same mean density: no columns and no regular rows, which at large ``gas_spacing`` imprint

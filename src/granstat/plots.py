@@ -115,6 +115,11 @@ def fig02(m: EnsembleMeasurement, pk: Packing) -> plt.Figure:
     _errplot(a, x, d, e, BULK)
     x2, d2, e2 = summary.pdf(m.forces.f_l2l)
     _errplot(a, x2, d2, e2, BOTTOM, label="layer-to-layer")
+    x3, d3, _ = summary.pdf(m.force_readings.f_l2l_topological)
+    a.plot(x3, d3, "--", color="0.4", lw=1, label="layer-to-layer, topological rule")
+    plateau = summary.plateau_ratio(m.forces.f_l2l)
+    a.text(0.97, 0.3, f"layer-to-layer peak / level at f = 0.15:\n{plateau.value:.2f} $\\pm$ {plateau.err:.2f}",
+           transform=a.transAxes, ha="right", fontsize=7)
     a.set_xlim(0, 4)
     a.set_xlabel("$f$")
     a.set_ylabel("$P(f)$")
@@ -240,9 +245,13 @@ def fig07(m_crys: EnsembleMeasurement, m_amor: EnsembleMeasurement, pk: Packing)
     _errplot(b, x, d, e, BULK, label="crystalline")
     x, d, e = summary.pdf(m_amor.forces.f_bulk)
     b.plot(x, d, "k-", lw=1, label="amorphous")
+    x, d, _ = summary.pdf(m_crys.force_readings.f_bulk_no_intralayer)
+    b.plot(x, d, "--", color="tab:blue", lw=1, label="crystalline, intralayer excluded")
     chi2, dof = histogram_chi2(m_crys.forces.f_bulk, m_amor.forces.f_bulk, 4.0)
-    b.text(0.97, 0.6, f"crystalline vs amorphous:\n$\\chi^2$/dof = {chi2:.0f}/{dof}", transform=b.transAxes,
-           ha="right", fontsize=8)
+    chi2_n, dof_n = histogram_chi2(m_crys.force_readings.f_bulk_no_intralayer,
+                                   m_amor.force_readings.f_bulk_no_intralayer, 4.0)
+    b.text(0.97, 0.45, f"crystalline vs amorphous, $\\chi^2$/dof:\nevery contact {chi2:.0f}/{dof}\n"
+           f"intralayer excluded {chi2_n:.0f}/{dof_n}", transform=b.transAxes, ha="right", fontsize=8)
     b.set_xlim(0, 4)
     b.set_xlabel("$f$")
     b.set_ylabel("$P(f)$")
