@@ -85,6 +85,13 @@ def _nonnegative(text: str) -> float:
     return value
 
 
+def _at_least_one(text: str) -> float:
+    value = _number(text)
+    if not value >= 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
+    return value
+
+
 def probability(text: str) -> float:
     value = _number(text)
     if not 0.0 <= value <= 1.0:
@@ -186,7 +193,8 @@ def _cmd_pack(args: argparse.Namespace) -> int:
 
     try:
         params = PackingParams(n=args.n, r_min=args.radii[0], r_max=args.radii[1], width=args.width,
-                               deformation=args.deformation, protocol=args.protocol, max_steps=args.max_steps)
+                               deformation=args.deformation, protocol=args.protocol, max_steps=args.max_steps,
+                               gas=args.gas, gas_spacing=args.gas_spacing, floor_damping=args.floor_damping)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     if args.force and args.resume:
@@ -465,7 +473,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
 # --- parser --------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
-    from .engine import PROTOCOLS, PackingParams
+    from .engine import GASES, PROTOCOLS, PackingParams
     from .qmodel import LATTICES, MIN_LAYERS, MIN_SIZE
 
     defaults = PackingParams()
@@ -492,6 +500,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="overlap / d of a mean particle resting on the wall under its own weight")
     p.add_argument("--protocol", choices=PROTOCOLS, default=defaults.protocol,
                    help="md: damped MD until static (the paper's); fire: MD until settled, then FIRE")
+    p.add_argument("--gas", choices=GASES, default=defaults.gas,
+                   help="initial gas: uniform non-overlapping positions, or a jittered square lattice")
+    p.add_argument("--gas-spacing", type=_at_least_one, default=defaults.gas_spacing,
+                   help="mean spacing of the initial gas in units of 2 r_max (3.0: the dilute limit of the bulk)")
+    p.add_argument("--floor-damping", type=_nonnegative, default=defaults.floor_damping,
+                   help="tangential damping of the floor contact in units of its normal damping (zero at rest; "
+                        "1 lets every md packing come to rest)")
     p.add_argument("--engine", choices=("granstat", "lammps"), default="granstat",
                    help="granstat's numba engine, or LAMMPS (lmp, Debian package lammps; damped MD, --protocol ignored)")
     p.add_argument("--friction", type=_nonnegative, default=0.0,
