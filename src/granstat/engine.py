@@ -412,7 +412,7 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "", neighbor_
     wall_force = kn_wall[wall] * delta_w**1.5
     attrs = dict(engine="granstat", seed=int(seed), r_min=params.r_min, r_max=params.r_max,
                  deformation=params.deformation, protocol=params.protocol, dt=settings.dt_md,
-                 adaptive_dt=bool(params.adaptive_dt), gas_spacing=float(params.gas_spacing), steps=steps,
+                 adaptive_dt=bool(params.adaptive_dt), gas=params.gas, gas_spacing=float(params.gas_spacing), steps=steps,
                  fall_steps=int(st["fall_end"]),
                  fire_steps=int(steps - st["fire_start"]) if params.protocol == "fire" else 0,
                  kinetic_energy_per_particle=ke, max_force_residual=res)

@@ -7,8 +7,8 @@ with rule_log(snakemake) as log:
     import yaml
 
     from granstat import reproduction
-    from granstat.measurement import EnsembleMeasurement
     from granstat.io import atomic_output, read_qmodel
+    from granstat.measurement import EnsembleMeasurement
 
     inp = snakemake.input
     out = snakemake.output
