@@ -10,7 +10,8 @@ Prints, on one thread:
   * for each protocol, the median over SEEDS seeds of the steps per static packing, split into
     the fall (until no particle falls faster than sqrt(2 g d)), the settling (MD after the fall)
     and FIRE, and of the wall time, also scaled to the reference machine with LAMMPS as the
-    yardstick (the speed of a shared virtual machine drifts by 30-40 % from day to day).
+    yardstick (LAMMPS on one fixed state, :data:`YARDSTICK`; the speed of a shared virtual machine
+    drifts by 30-40 % from day to day).
 
 Usage: python bench/engine.py [SEEDS] [MD_SEEDS] [key=value ...]
 (``key=value`` override granstat.engine.PackingParams, e.g. ``adaptive_dt=0 gas_spacing=1.25``;
@@ -34,8 +35,11 @@ from granstat.engine import PackingError, PackingParams, initial_gas, make_packi
 from granstat.lammps import deck_header, write_data
 
 LAMMPS_REFERENCE = 1.1e7
-"""LAMMPS particle-steps/s on the falling gas on one core of the reference machine on which the
-performance targets in the README were set (LAMMPS measured 8.3e6 and 1.14e7 here on two days)."""
+"""LAMMPS particle-steps/s on one core of the reference machine on which the performance targets
+were set, on :data:`YARDSTICK`: the first 20000 steps of the falling gas of granstat 0.1's
+preparation (a lattice gas at spacing 1.25), timed with LAMMPS' start-up included, as then (LAMMPS measured
+8.3e6 and 1.14e7 here on two days)."""
+YARDSTICK = dict(gas="lattice", gas_spacing=1.25, adaptive_dt=False)
 
 THROUGHPUT_STEPS = 20000
 
@@ -69,9 +73,11 @@ def granstat_throughput(params: PackingParams, state, steps: int = THROUGHPUT_ST
     return len(r) * steps / (time.perf_counter() - t0)
 
 
-def lammps_throughput(lmp: str, params: PackingParams, state, steps: int = THROUGHPUT_STEPS) -> float:
-    """Particle-steps/s of LAMMPS from the same state, with the same physics and step (minus its start-up,
-    measured with a 0-step run)."""
+def lammps_throughput(lmp: str, params: PackingParams, state, steps: int = THROUGHPUT_STEPS,
+                      subtract_start_up: bool = True) -> float:
+    """Particle-steps/s of LAMMPS from the same state, with the same physics and step, minus its start-up
+    (measured with a 0-step run) unless ``subtract_start_up`` is false (as :data:`LAMMPS_REFERENCE` was
+    measured)."""
     pos, vel, r = state
     with tempfile.TemporaryDirectory() as tmp:
         write_data(Path(tmp) / "state.data", pos, vel, r, params, "granstat benchmark state")
@@ -84,7 +90,7 @@ def lammps_throughput(lmp: str, params: PackingParams, state, steps: int = THROU
                            env=dict(os.environ, OMP_NUM_THREADS="1"))
             return time.perf_counter() - t0
 
-        start_up = run(0)
+        start_up = run(0) if subtract_start_up else 0.0
         elapsed = run(steps) - start_up
     return len(r) * steps / elapsed
 
@@ -114,7 +120,12 @@ def parse_overrides(items: list[str]) -> dict:
         default = getattr(PackingParams(), key, None)
         if default is None or not value:
             raise SystemExit(f"bench/engine.py: bad override {item!r} (key=value of PackingParams)")
-        out[key] = bool(int(value)) if isinstance(default, bool) else type(default)(float(value))
+        if isinstance(default, str):
+            out[key] = value
+        elif isinstance(default, bool):
+            out[key] = bool(int(value))
+        else:
+            out[key] = type(default)(float(value))
     return out
 
 
@@ -129,16 +140,20 @@ def main() -> None:
     print(f"numba compile time (no cache): {compile_time():.1f} s")
     lmp = shutil.which("lmp") or shutil.which("lmp_serial")
     yardstick = None
+    if lmp:
+        ref = paper_params(YARDSTICK)
+        yardstick = lammps_throughput(lmp, ref, initial_gas(ref, np.random.default_rng(1)), subtract_start_up=False)
+        print(f"yardstick: LAMMPS {yardstick:.3g} particle-steps/s on the falling lattice gas of spacing 1.25 "
+              f"(the reference machine: {LAMMPS_REFERENCE:.2g})", flush=True)
+    else:
+        print("LAMMPS not installed (apt-get install lammps): no yardstick")
     for name, state in states(params).items():
         ours = granstat_throughput(params, state)
         line = f"{name}: granstat {ours:.3g} particle-steps/s (1 thread, fixed dt)"
         if lmp:
             theirs = lammps_throughput(lmp, params, state)
-            yardstick = yardstick or theirs
             line += f"; LAMMPS {theirs:.3g}; granstat / LAMMPS = {ours / theirs:.2f}"
         print(line, flush=True)
-    if not lmp:
-        print("LAMMPS not installed (apt-get install lammps): no yardstick")
     for protocol, n in (("fire", seeds), ("md", md_seeds)):
         if n == 0:
             continue
@@ -146,8 +161,8 @@ def main() -> None:
         print(f"protocol {protocol:>4}: median {r['steps']:.0f} steps (fall {r['fall']:.0f}, settle {r['settle']:.0f}, "
               f"FIRE {r['fire']:.0f}), {r['wall']:.2f} s per static packing ({n - r['failed']}/{n} static)", flush=True)
         if yardstick:
-            print(f"    scaled to the reference machine (LAMMPS {LAMMPS_REFERENCE:.2g} particle-steps/s on the "
-                  f"falling gas): {r['wall'] * yardstick / LAMMPS_REFERENCE:.2f} s", flush=True)
+            print(f"    scaled to the reference machine (the yardstick at {LAMMPS_REFERENCE:.2g}): "
+                  f"{r['wall'] * yardstick / LAMMPS_REFERENCE:.2f} s", flush=True)
 
 
 if __name__ == "__main__":
