@@ -224,20 +224,20 @@ def _wait_for(proc, text, timeout=120):
 def test_interrupted_pack_keeps_its_realizations_and_resumes_to_the_same_bytes(tmp_path, sig):
     from granstat.io import read_packings
 
-    args = ["pack", "--n", "300", "--width", "10", "--seeds", "0-4"]
+    args = ["pack", "--n", "300", "--width", "10", "--seeds", "0-11"]
     reference = tmp_path / "reference.h5"
     granstat(*args, "-o", reference, check_rc=0)
     out = tmp_path / "interrupted.h5"
     proc = subprocess.Popen([sys.executable, "-m", "granstat.cli", *args, "-o", str(out)],
                             stderr=subprocess.PIPE, text=True)
-    _wait_for(proc, "[2/5]")  # printed after realization 1 is appended and the file closed
+    _wait_for(proc, "[2/12]")  # printed after realization 1 is appended and the file closed
     proc.send_signal(sig)
     rest = proc.communicate(timeout=60)[1]
     if sig == signal.SIGINT:
         assert proc.returncode == 130
         assert "interrupted" in rest and "kept in" in rest and "Traceback" not in rest
     kept = [i for i, _ in read_packings(out)]
-    assert kept[:2] == [0, 1] and len(kept) < 5
+    assert kept[:2] == [0, 1] and len(kept) < 12
     res = granstat(*args, "--resume", "-o", out, check_rc=0)
     assert f"{len(kept)} realizations already there" in res.stderr
     assert out.read_bytes() == reference.read_bytes()

@@ -205,7 +205,7 @@ def test_a_real_lammps_packing_is_static_and_like_granstats(tmp_path):
     from granstat.engine import PackingParams, make_packing
     from granstat.lammps import make_packing_lammps
 
-    params = PackingParams(n=150, width=8.0, protocol="md", max_steps=2_000_000)
+    params = PackingParams(n=150, width=8.0, protocol="md", max_steps=2_000_000, gas="lattice", gas_spacing=1.25)
     ours = make_packing(params, 7)
     theirs = make_packing_lammps(params, 7)
     assert theirs.attrs["engine"] == "lammps" and theirs.attrs["kinetic_energy_per_particle"] < params.ke_tol

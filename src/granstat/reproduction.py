@@ -474,7 +474,7 @@ def compare_runs(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
                                                                suffixes=("_a", "_b"))
     err = np.hypot(m["std_error_a"].fillna(0.0), m["std_error_b"].fillna(0.0))
     diff = m["reproduced_b"] - m["reproduced_a"]
-    m["identical"] = diff == 0
+    m["identical"] = (diff == 0) | (m["reproduced_a"].isna() & m["reproduced_b"].isna())
     m["z"] = np.where((err > 0) & ~m["identical"], diff / err.where(err > 0, 1.0), np.nan)
     return m.rename(columns={"reproduced_a": "a", "reproduced_b": "b", "std_error_a": "err_a", "std_error_b": "err_b"})
 
