@@ -224,7 +224,7 @@ def _wait_for(proc, text, timeout=120):
 def test_interrupted_pack_keeps_its_realizations_and_resumes_to_the_same_bytes(tmp_path, sig):
     from granstat.io import read_packings
 
-    args = ["pack", "--n", "300", "--width", "10", "--seeds", "0-11"]
+    args = ["pack", "--n", "300", "--width", "10", "--seeds", "0-11", "--gas", "lattice", "--gas-spacing", "1.25"]
     reference = tmp_path / "reference.h5"
     granstat(*args, "-o", reference, check_rc=0)
     out = tmp_path / "interrupted.h5"
