@@ -228,8 +228,11 @@ def test_interrupted_pack_keeps_its_realizations_and_resumes_to_the_same_bytes(t
     reference = tmp_path / "reference.h5"
     granstat(*args, "-o", reference, check_rc=0)
     out = tmp_path / "interrupted.h5"
+    # A shell without job control starts background jobs with SIGINT ignored, and an ignored
+    # signal stays ignored across exec: give the child the default disposition, as a terminal would.
     proc = subprocess.Popen([sys.executable, "-m", "granstat.cli", *args, "-o", str(out)],
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     _wait_for(proc, "[2/12]")  # printed after realization 1 is appended and the file closed
     proc.send_signal(sig)
     rest = proc.communicate(timeout=60)[1]
