@@ -146,6 +146,7 @@ def test_blow_up_raises_instead_of_returning():
     (dict(width=2.0), "width"),
     (dict(protocol="verlet"), "protocol"),
     (dict(deformation=-1e-3), "deformation"),
+    (dict(fast_skin=0.1), "fast_skin"),
 ])
 def test_bad_parameters_name_the_key(kwargs, key):
     with pytest.raises(ValueError, match=f"'{key}'"):
@@ -234,3 +235,102 @@ def test_the_random_gas_fills_its_box_without_overlaps_at_the_lattice_density():
     quarters = np.histogram(pos[:, 1], bins=4, range=(params.r_max, params.gas_height))[0]
     assert np.all(np.abs(quarters - params.n / 4) < 4 * np.sqrt(params.n / 4))
     assert abs(np.sum(units.mass_of_radius(r) * vel[:, 0])) < 1e-9
+
+
+@pytest.mark.parametrize("width", [24.0, 9.0])
+def test_the_verlet_list_holds_every_pair_that_can_touch_before_the_next_rebuild(width):
+    """The guarantee of :class:`granstat.kernels.VerletList`: after every particle moves by at most
+    its reach (half the skin, or half ``fast_skin`` for a fast one), every touching pair is listed,
+    once.  The narrow box cuts the fast scan short (it may not wrap onto a column of cells twice)."""
+    from granstat import kernels
+    from granstat.engine import _grains
+
+    params = PackingParams(n=400, width=width, fast_skin=2.0)
+    rng = np.random.default_rng(5)
+    radius = rng.uniform(params.r_min, params.r_max, params.n)
+    pos = np.column_stack([rng.uniform(0, width, params.n), rng.uniform(0.6, 0.6 + params.n * 1.6 / width, params.n)])
+    vel = rng.normal(0.0, 1.0, (params.n, 2)) * np.where(rng.random(params.n) < 0.5, 3.0, 0.1)[:, None]
+    g = _grains(pos, vel, radius, params)
+    nb = kernels.verlet_buffers(params.n, 200 * params.n)
+    npairs = kernels.build_neighbors(g, nb, width, params.skin, params.fast_skin, params.e_star,
+                                     np.empty(params.n), np.empty(params.n))
+    reach = nb.reach.copy()
+    if width < 10:
+        assert reach.max() < params.fast_skin / 2
+    assert np.all((reach == params.skin / 2) | (reach > params.skin / 2))
+    assert (reach > params.skin / 2).sum() > 50 and (reach == params.skin / 2).sum() > 50
+    listed = {(min(i, j), max(i, j)) for i in range(params.n) for j in nb.j[nb.start[i]:nb.start[i + 1]]}
+    assert len(listed) == npairs, "a pair listed twice"
+    # move each particle by its full reach in a random direction, then find the touching pairs
+    angle = rng.uniform(0, 2 * np.pi, params.n)
+    x = g.x + 0.999999 * reach * np.cos(angle)
+    z = g.z + 0.999999 * reach * np.sin(angle)
+    dx = units.minimum_image(x[None, :] - x[:, None], width)
+    d = np.hypot(dx, z[None, :] - z[:, None])
+    i, j = np.nonzero(np.triu(d < radius[:, None] + radius[None, :], 1))
+    assert len(i) > 20
+    assert {(a, b) for a, b in zip(i, j)} <= listed
+
+
+def test_the_fast_skin_changes_no_force_only_the_rebuilds():
+    """At a fixed step the trajectory of a falling gas with a wide skin for the falling grains is
+    that of the plain list to rounding (only the order of the force sums differs), with fewer
+    rebuilds; a missed contact would show as a difference of the order of an overlap."""
+    from granstat import kernels
+    from granstat.engine import _grains, _run, initial_gas, kernel_settings
+
+    ends = {}
+    for fast_skin in (0.3, 2.0):
+        params = PackingParams(n=300, width=12.0, fast_skin=fast_skin)
+        pos, vel, radius = initial_gas(params, np.random.default_rng(3))
+        g = _grains(pos, vel, radius, params)
+        settings = kernel_settings(params, dt=params.dt, max_steps=6000, static_criterion=False)
+        state = kernels.new_state(params.dt, 0.0)
+        assert _run(g, settings, state, 16 * params.n) == kernels.Status.STEP_CAP
+        ends[fast_skin] = (np.column_stack([g.x % params.width, g.z]), int(state[0]["rebuilds"]))
+    (a, rebuilds_a), (b, rebuilds_b) = ends[0.3], ends[2.0]
+    assert a[:, 1].min() < 1.0  # the gas has reached the floor: there were impacts
+    assert np.abs(a - b).max() < 1e-8
+    assert rebuilds_b < 0.5 * rebuilds_a
+
+
+def test_the_feed_carries_the_gas_rigidly_and_releases_it_above_the_deposit():
+    """``feed`` deposition: a carried grain moves straight down at ``feed_speed`` and feels no
+    force; a grain is released only below the release level (``feed_height`` above the top of
+    the deposit at rest) or when struck, and then moves with its gas velocity added."""
+    from granstat import kernels
+    from granstat.engine import _grains, _run, initial_gas, kernel_settings
+
+    params = PackingParams(n=300, width=12.0, deposition="feed", feed_speed=4.0, feed_height=2.0)
+    pos, vel, radius = initial_gas(params, np.random.default_rng(2))
+    feed = kernels.Feed(np.ones(params.n, np.bool_), vel[:, 0].copy(), vel[:, 1].copy())
+    start = np.column_stack([np.zeros(params.n), np.full(params.n, -params.feed_speed)])
+    g = _grains(pos, start, radius, params)
+    settings = kernel_settings(params, max_steps=4000)._replace(ke_tol=-1.0, force_tol=-1.0, fire=False)
+    state = kernels.new_state(settings.dt_md, 0.0)
+    assert _run(g, settings, state, 16 * params.n, feed) == kernels.Status.STEP_CAP
+    st = state[0]
+    carried = feed.carried
+    assert 0 < st["carried"] == carried.sum() < params.n
+    # the carried grains have moved rigidly: same x, z lowered by the same distance
+    drop = pos[carried, 1] - g.z[carried]
+    np.testing.assert_allclose(drop, drop[0], rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(g.x[carried] % params.width, pos[carried, 0] % params.width)
+    assert np.all(g.vz[carried] == -params.feed_speed) and np.all(g.vx[carried] == 0.0)
+    # every carried grain is above the release level, which is feed_height above the deposit
+    assert g.z[carried].min() >= st["release_level"] - 1e-12
+    # ... (it only rises, so a transient heap may have lifted it: by less than a diameter)
+    resting = ~carried & (np.hypot(g.vx, g.vz) < 1.0)
+    top = (g.z + radius)[resting].max()
+    assert top + params.feed_height - 1e-9 <= st["release_level"] < top + params.feed_height + 1.0
+    # the released grains are slower than the fall from the top of the gas would make them
+    assert np.hypot(g.vx, g.vz)[~carried].max() < 2 * np.sqrt(params.feed_speed**2 + 2 * 9.0)
+
+
+def test_a_fed_deposit_comes_to_rest_in_force_balance_and_repeats_bit_for_bit():
+    params = PackingParams(n=150, width=8.0, deposition="feed", feed_speed=4.0)
+    a, b = make_packing(params, 4), make_packing(params, 4)
+    assert net_force_residual(a).max() < params.force_tol
+    assert a.attrs["deposition"] == "feed" and a.attrs["feed_speed"] == 4.0
+    for key in ("position", "contact_pairs", "contact_force", "wall_force"):
+        np.testing.assert_array_equal(getattr(a, key), getattr(b, key))

@@ -45,6 +45,19 @@ Design
   the top of the gas (impacts reach ~9 % overlap at the paper's softness).
   FIRE's maximum step is 1/10 of the static period: the explicit damping
   term, not only the Hertz period, limits the step.
+* Deposition (``deposition``): ``fall``, the gas falls from rest all at once, so the deposit is
+  hit ever harder as it grows (up to ``sqrt(2 g H_gas)``, and ``H_gas`` grows as the square of
+  ``gas_spacing`` at fixed N: a more dilute gas also means harder impacts); ``feed``, the gas is
+  carried down rigidly at ``feed_speed`` and each grain is released, with its gas velocity on top,
+  once it is ``feed_height`` above the top of the grains at rest on the deposit (or is struck):
+  the impact speed stays ``~ sqrt(feed_speed^2 + 2 g feed_height)`` while ``gas_spacing`` sets the
+  flux, so the dilute limit is a limit of vanishing flux at fixed impacts.  It costs a deposit
+  time ``H_gas / feed_speed``.
+* Verlet list: a pair is listed within ``r_i + r_j`` plus the reaches of the two particles, and
+  the list is rebuilt once any particle has moved further than its reach: half of ``skin``, or
+  half of ``fast_skin`` for a particle moving faster than a free fall through one diameter at the
+  rebuild.  The falling gas then falls ``fast_skin / 2`` between rebuilds instead of
+  ``skin / 2``; a wider reach lists more pairs but changes no force.
 * Floor: frictionless and flat; ``floor_damping`` adds a viscous tangential
   force ``-k_n delta^{1/2} (floor_damping A) v_x`` to the wall contact, which
   vanishes at rest and so changes no static state.
@@ -83,6 +96,7 @@ from .kernels import Status
 
 PROTOCOLS = ("md", "fire")
 GASES = ("lattice", "random")
+DEPOSITIONS = ("fall", "feed")
 
 class PackingError(RuntimeError):
     """A packing did not reach the static criterion, or the run blew up."""
@@ -120,6 +134,10 @@ class PackingParams:
     docstring); ``False``: the fixed step ``dt`` of the worst-case impact of the whole fall."""
     skin: float = 0.3
     """Verlet-list skin."""
+    fast_skin: float = 2.0
+    """Verlet-list skin of a pair of fast particles (moving faster than a free fall through one
+    diameter at the rebuild: the falling gas), reached through a wider cell scan; it sets how
+    far the gas falls between rebuilds and changes no force (:func:`granstat.kernels.build_neighbors`)."""
     gas_spacing: float = 3.0
     """Mean spacing of the initial gas (the lattice spacing of the ``lattice`` gas), in units of
     ``2 r_max``: 3.0 is the dilute limit of the bulk contact statistics (README, Preparation)."""
@@ -130,6 +148,15 @@ class PackingParams:
     their period on the bottom layer)."""
     gas_speed: float = 0.5
     """Standard deviation of each initial velocity component."""
+    deposition: str = "fall"
+    """How the gas reaches the floor: ``"fall"``, all of it falls from rest at once (the deposit
+    is hit at up to ``sqrt(2 g H_gas)``); ``"feed"``, the gas is carried down rigidly at
+    ``feed_speed`` and each grain falls freely from ``feed_height`` above the deposit (module
+    docstring, Preparation)."""
+    feed_speed: float = 5.0
+    """``feed``: speed at which the gas is carried down (sets the flux, ``feed_speed`` times the gas density)."""
+    feed_height: float = 2.0
+    """``feed``: height above the top of the deposit at which a grain is released."""
     ke_tol: float = 1e-12
     """Static criterion: kinetic energy per particle (m g d)."""
     force_tol: float = 1e-4
@@ -164,21 +191,25 @@ class PackingParams:
             bad("r_min", f"r_min={self.r_min} exceeds r_max={self.r_max}")
         if self.gas not in GASES:
             bad("gas", f"unknown initial gas {self.gas!r}; choose one of {GASES}")
+        if self.deposition not in DEPOSITIONS:
+            bad("deposition", f"unknown deposition {self.deposition!r}; choose one of {DEPOSITIONS}")
         if self.protocol not in PROTOCOLS:
             bad("protocol", f"unknown protocol {self.protocol!r}; choose one of {PROTOCOLS}")
         if not self.deformation > 0 or self.deformation > 0.05:
             bad("deformation", f"must be in (0, 0.05], got {self.deformation!r}")
         if not self.skin > 0:
             bad("skin", f"must be > 0, got {self.skin!r}")
+        if not self.fast_skin >= self.skin:
+            bad("fast_skin", f"must be >= skin = {self.skin!r}, got {self.fast_skin!r}")
         min_width = 3.0 * (2.0 * self.r_max + self.skin)
         if not self.width >= min_width:
             bad("width", f"must be at least 3 cells = {min_width:.3g} for r_max={self.r_max}, got {self.width!r}")
         if not self.gas_spacing >= 1.0:
             bad("gas_spacing", f"must be >= 1 (no initial overlaps), got {self.gas_spacing!r}")
-        for key in ("damping_ratio", "gas_speed", "floor_damping"):
+        for key in ("damping_ratio", "gas_speed", "floor_damping", "feed_height"):
             if not getattr(self, key) >= 0:
                 bad(key, f"must be >= 0, got {getattr(self, key)!r}")
-        for key in ("ke_tol", "force_tol", "settle_ke", "steps_per_collision"):
+        for key in ("ke_tol", "force_tol", "settle_ke", "steps_per_collision", "feed_speed"):
             if not getattr(self, key) > 0:
                 bad(key, f"must be > 0, got {getattr(self, key)!r}")
         for key in ("hold_checks", "check_every", "max_steps", "fire_n_min"):
@@ -228,7 +259,10 @@ class PackingParams:
     @property
     def dt(self) -> float:
         """The fixed MD time step, for the worst-case impact of the fall (module docstring)."""
-        v_impact = math.sqrt(2.0 * units.GRAVITY * self.gas_height)
+        if self.deposition == "feed":  # released feed_height above the deposit, into a gap of it
+            v_impact = math.sqrt(self.feed_speed**2 + 2.0 * units.GRAVITY * (self.feed_height + 2.0))
+        else:
+            v_impact = math.sqrt(2.0 * units.GRAVITY * self.gas_height)
         return min(self.collision_step(v_impact), self.dt_cap)
 
     @property
@@ -353,10 +387,11 @@ def kernel_settings(params: PackingParams, *, dt: float | None = None, max_steps
     fixed = dt is not None
     dt_md = float(dt) if fixed else (params.dt_cap if params.adaptive_dt else params.dt)
     return kernels.KernelSettings(
-        width=float(params.width), skin=float(params.skin), e_star=float(params.e_star),
+        width=float(params.width), skin=float(params.skin), fast_skin=float(params.fast_skin), e_star=float(params.e_star),
         damping_time=float(params.damping_time), floor_damping_time=float(params.floor_damping * params.damping_time),
         dt_md=dt_md,
         adaptive_dt=bool(params.adaptive_dt and not fixed), collision_time_unit=params.collision_step(1.0),
+        feed_speed=float(params.feed_speed), feed_height=float(params.feed_height),
         fire=params.protocol == "fire" and static_criterion, settle_ke=float(params.settle_ke),
         ke_tol=float(params.ke_tol) if static_criterion else -1.0,
         force_tol=float(params.force_tol) if static_criterion else -1.0,
@@ -370,11 +405,13 @@ def kernel_settings(params: PackingParams, *, dt: float | None = None, max_steps
         fire_n_min=int(params.fire_n_min))
 
 
-def _run(grains: kernels.Grains, settings: kernels.KernelSettings, state: np.ndarray, capacity: int) -> Status:
+def _run(grains: kernels.Grains, settings: kernels.KernelSettings, state: np.ndarray, capacity: int,
+         feed: kernels.Feed | None = None) -> Status:
     """Run the kernel to the end, doubling the Verlet-list buffers whenever they overflow (which
     does not change the trajectory)."""
+    feed = kernels.no_feed(grains.x.size) if feed is None else feed
     while True:
-        status = Status(kernels.run(grains, kernels.verlet_buffers(grains.x.size, capacity), settings, state))
+        status = Status(kernels.run(grains, kernels.verlet_buffers(grains.x.size, capacity), settings, state, feed))
         if status != Status.NB_OVERFLOW:
             return status
         capacity *= 2
@@ -390,12 +427,16 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "", neighbor_
     """
     rng = np.random.default_rng(seed)
     pos, vel, radius = initial_gas(params, rng)
+    feed = None
+    if params.deposition == "feed":
+        feed = kernels.Feed(np.ones(params.n, np.bool_), vel[:, 0].copy(), vel[:, 1].copy())
+        vel = np.column_stack([np.zeros(params.n), np.full(params.n, -params.feed_speed)])
     g = _grains(pos, vel, radius, params)
     x, z, radius, mass, kn_wall = g.x, g.z, g.radius, g.mass, g.kn_wall
     settings = kernel_settings(params)
     state = kernels.new_state(settings.dt_md, params.fire_alpha0)
     cap = 16 * params.n if neighbor_capacity is None else max(int(neighbor_capacity), 1)
-    status = _run(g, settings, state, cap)
+    status = _run(g, settings, state, cap, feed)
     st = state[0]
     steps = int(st["steps"])
     ke, res = float(st["kinetic_energy"]), float(st["force_residual"])
@@ -412,10 +453,13 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "", neighbor_
     wall_force = kn_wall[wall] * delta_w**1.5
     attrs = dict(engine="granstat", seed=int(seed), r_min=params.r_min, r_max=params.r_max,
                  deformation=params.deformation, protocol=params.protocol, dt=settings.dt_md,
-                 adaptive_dt=bool(params.adaptive_dt), gas=params.gas, gas_spacing=float(params.gas_spacing), steps=steps,
+                 adaptive_dt=bool(params.adaptive_dt), gas=params.gas, gas_spacing=float(params.gas_spacing),
+                 deposition=params.deposition, steps=steps,
                  fall_steps=int(st["fall_end"]),
                  fire_steps=int(steps - st["fire_start"]) if params.protocol == "fire" else 0,
                  kinetic_energy_per_particle=ke, max_force_residual=res)
+    if params.deposition == "feed":
+        attrs.update(feed_speed=float(params.feed_speed), feed_height=float(params.feed_height))
     return Packing(position=np.column_stack([x, z]), radius=radius, mass=mass, contact_pairs=cp,
                    contact_force=cf, wall_particles=wall, wall_force=wall_force, width=float(params.width),
                    attrs=attrs)
@@ -460,7 +504,8 @@ def compute_forces(position: np.ndarray, velocity: np.ndarray, radius: np.ndarra
     g = _grains(position, velocity, radius, params)
     nb = kernels.verlet_buffers(radius.size, max(64, 32 * radius.size))
     x_ref, z_ref = np.empty_like(g.x), np.empty_like(g.z)
-    if kernels.build_neighbors(g, nb, float(params.width), float(params.skin), float(params.e_star), x_ref, z_ref) < 0:
+    if kernels.build_neighbors(g, nb, float(params.width), float(params.skin), float(params.fast_skin),
+                               float(params.e_star), x_ref, z_ref) < 0:
         raise RuntimeError("neighbour list overflow")
     fx, fz = np.zeros_like(g.x), np.zeros_like(g.z)
     a = params.damping_time if damping else 0.0

@@ -11,8 +11,12 @@ Structures
 ----------
 * :class:`Grains` -- the per-particle arrays (positions, velocities, radius, mass, the Hertz
   prefactor of the wall contact); the kernels update positions and velocities in place.
-* :class:`VerletList` -- a half Verlet list (pairs ``j > i``) in CSR form with per-pair constants
-  (image shift, sum of radii, Hertz prefactor).
+* :class:`VerletList` -- a Verlet list in CSR form, each pair once, with per-pair constants
+  (image shift, sum of radii, Hertz prefactor) and each particle's *reach*, how far it may move
+  before the list must be rebuilt: half the skin, or half of ``fast_skin`` for a particle falling
+  faster than :data:`FALL_SPEED` at the rebuild (see :func:`build_neighbors`).
+* :class:`Feed` -- the grains still carried down by the feed, and the velocities they get when
+  they are released (the ``feed`` deposition, :mod:`granstat.engine`).
 * :class:`KernelSettings` -- every scalar the loop reads, derived from
   :class:`granstat.engine.PackingParams` by :func:`granstat.engine.kernel_settings`.
 * :data:`KERNEL_STATE` -- ``dt``, FIRE's ``alpha``, the last static measures, the step and phase
@@ -82,7 +86,7 @@ class Grains(NamedTuple):
 
 
 class VerletList(NamedTuple):
-    """Half Verlet list: the partners of ``i`` are ``j[start[i]:start[i + 1]]``, all ``> i``."""
+    """Verlet list: the partners of ``i`` are ``j[start[i]:start[i + 1]]``, each pair listed once."""
 
     start: np.ndarray
     j: np.ndarray
@@ -91,7 +95,28 @@ class VerletList(NamedTuple):
     sum_radii: np.ndarray
     kn: np.ndarray
     """Hertz prefactor of the pair."""
+    reach: np.ndarray
+    """Per particle (length N): the displacement since the last build beyond which the list must
+    be rebuilt.  A pair is listed if closer than ``r_i + r_j + reach_i + reach_j``, so a pair that
+    is not listed cannot touch before one of the two has moved further than its reach."""
 
+
+
+class Feed(NamedTuple):
+    """The feed of the ``feed`` deposition: a carried grain moves down at ``feed_speed``, feels no
+    force and is released -- gets its velocity ``(vx, vz - feed_speed)`` and from then on moves
+    freely -- once it is below ``feed_height`` above the deposit's surface or is touched."""
+
+    carried: np.ndarray
+    """Per particle (bool): still carried."""
+    vx: np.ndarray
+    vz: np.ndarray
+    """The gas velocities a grain gets, on top of the feed's, when it is released."""
+
+
+def no_feed(n: int) -> Feed:
+    """A :class:`Feed` that carries nothing (the whole gas falls from rest)."""
+    return Feed(np.zeros(n, np.bool_), np.zeros(n), np.zeros(n))
 
 
 class KernelSettings(NamedTuple):
@@ -99,6 +124,9 @@ class KernelSettings(NamedTuple):
 
     width: float
     skin: float
+    fast_skin: float
+    """Skin of a pair of fast particles (each falling faster than :data:`FALL_SPEED` at the rebuild):
+    their reach is ``fast_skin / 2`` instead of ``skin / 2``."""
     e_star: float
     damping_time: float
     """``A`` of the viscoelastic force law."""
@@ -111,6 +139,10 @@ class KernelSettings(NamedTuple):
     collision_time_unit: float
     """Adaptive step: ``dt = collision_time_unit * v_rel^{-1/5}`` (the Hertz collision time of the
     stiffest pair over ``steps_per_collision``, at unit impact speed)."""
+    feed_speed: float
+    """Speed at which the :class:`Feed` carries its grains down."""
+    feed_height: float
+    """Height above the deposit's surface at which the feed releases its grains."""
     fire: bool
     """The ``fire`` protocol: FIRE takes over once the deposit has settled."""
     settle_ke: float
@@ -142,12 +174,16 @@ KERNEL_STATE = np.dtype([
     ("fire_start", np.int64),
     ("fall_end", np.int64),
     ("mid_step", np.int64),
+    ("carried", np.int64),
+    ("release_level", np.float64),
 ])
 """The stepping loop's mutable state (a record array of length 1): step ``dt``, FIRE's ``alpha``,
 the last static measures (kinetic energy per particle, max force residual), the step counter,
 the :class:`Phase`, the number of consecutive checks that held, FIRE's count of downhill steps,
 the Verlet-list rebuilds, the step at which FIRE started, the first check at which no particle
-fell faster than :data:`FALL_SPEED` (the end of the fall; a diagnostic), and whether a call returned between drift and force (:attr:`Status.NB_OVERFLOW`)."""
+fell faster than :data:`FALL_SPEED` (the end of the fall; a diagnostic), whether a call returned
+between drift and force (:attr:`Status.NB_OVERFLOW`), the number of grains the :class:`Feed`
+still carries and the height below which it releases them."""
 
 
 def new_state(dt: float, alpha: float) -> np.ndarray:
@@ -163,24 +199,31 @@ def new_state(dt: float, alpha: float) -> np.ndarray:
 def verlet_buffers(n: int, capacity: int) -> VerletList:
     """Empty Verlet-list buffers for ``n`` particles and at most ``capacity`` pairs."""
     return VerletList(np.zeros(n + 1, np.int64), np.zeros(capacity, np.int64), np.zeros(capacity),
-                      np.zeros(capacity), np.zeros(capacity))
+                      np.zeros(capacity), np.zeros(capacity), np.zeros(n))
 
 
 @numba.njit(cache=True, error_model="numpy")
-def build_neighbors(g, nb, width, skin, e_star, x_ref, z_ref):
-    """Half Verlet list (j > i) from a cell list; periodic in x.
+def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref):
+    """Verlet list from a cell list; periodic in x.
 
-    Wraps ``x`` into [0, width) first.  The lateral image shift of each pair is
-    stored, so the list stays valid while particles move less than skin/2.
+    Wraps ``x`` into [0, width) first and stores each pair's lateral image shift, so the list
+    stays valid while no particle has moved further than its reach (:class:`VerletList`).
     Returns the number of pairs, or -1 if the buffers of ``nb`` are too small.
 
-    The cells are a counting sort: the members of each cell lie contiguously
-    in *descending* index order, so the scan for partners ``j > i`` in a cell
-    stops at the first ``j <= i``.  The pairs of each ``i`` come in a fixed
-    order (cell offsets dz, dx = -1, 0, 1, then descending ``j``), which fixes
-    the summation order of the forces and so the trajectory, bit for bit.
+    Reach: ``skin / 2``; for a particle moving faster than :data:`FALL_SPEED`, ``fast_skin / 2``
+    (if larger), shortened so that its scan never wraps onto a column of cells twice.  A falling
+    gas otherwise triggers a rebuild every ``skin / 2`` of fall, however dilute it is.
+
+    Cells have the size of the longest slow-pair cutoff, ``2 r_max + skin``, and are a counting
+    sort: the members of each cell lie contiguously in *descending* index order, so the scan of
+    a slow particle for slow partners ``j > i`` in a cell stops at the first ``j <= i``.  A pair
+    with a fast particle is found from the fast one, which scans the cells within its longer
+    cutoff, and is listed under it.  The pairs of each ``i`` come in a fixed order (cell offsets
+    in z, then x, then descending ``j``), which fixes the summation order of the forces and so
+    the trajectory, bit for bit; with no fast particle the list is that of a single skin.
     """
-    x, z, r = g.x, g.z, g.radius
+    x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius
+    reach = nb.reach
     n = x.shape[0]
     r_max = 0.0
     z_lo = 1e300
@@ -207,6 +250,25 @@ def build_neighbors(g, nb, width, skin, e_star, x_ref, z_ref):
     ncx = int(width // cell)
     cw = width / ncx
     ncz = int((z_hi - z_lo) // cell) + 1
+    slow_reach = 0.5 * skin
+    fast_reach = 0.5 * fast_skin
+    k_fast = 1
+    if fast_reach > slow_reach:
+        k_fast = math.ceil((2.0 * r_max + 2.0 * fast_reach) / cell)
+        k_max = (ncx - 1) // 2
+        if k_fast > k_max:
+            k_fast = k_max
+            fast_reach = 0.5 * (k_fast * cell - 2.0 * r_max)
+            if not fast_reach > 1.001 * slow_reach:  # a box too narrow for a wider scan
+                fast_reach = slow_reach
+    fast_v2 = FALL_SPEED * FALL_SPEED
+    n_fast = 0
+    for i in range(n):
+        if fast_reach > slow_reach and vx[i] * vx[i] + vz[i] * vz[i] > fast_v2:
+            reach[i] = fast_reach
+            n_fast += 1
+        else:
+            reach[i] = slow_reach
     ncell = ncx * ncz
     cell_start = np.zeros(ncell + 1, dtype=np.int64)
     members = np.empty(n, dtype=np.int64)
@@ -236,11 +298,13 @@ def build_neighbors(g, nb, width, skin, e_star, x_ref, z_ref):
         xi = x[i]
         zi = z[i]
         ri = r[i]
-        for dzc in range(-1, 2):
+        fast_i = reach[i] > slow_reach
+        span = k_fast if fast_i else 1
+        for dzc in range(-span, span + 1):
             jz = cz[i] + dzc
             if jz < 0 or jz >= ncz:
                 continue
-            for dxc in range(-1, 2):
+            for dxc in range(-span, span + 1):
                 jx = cx[i] + dxc
                 shift = 0.0
                 if jx < 0:
@@ -252,11 +316,18 @@ def build_neighbors(g, nb, width, skin, e_star, x_ref, z_ref):
                 c = jz * ncx + jx
                 for a in range(cell_start[c], cell_start[c + 1]):
                     j = members[a]
-                    if j <= i:
-                        break
+                    if fast_i:
+                        # every slow partner, and the fast ones j > i
+                        if j == i or (j < i and reach[j] > slow_reach):
+                            continue
+                    else:
+                        if j <= i:
+                            break
+                        if n_fast > 0 and reach[j] > slow_reach:
+                            continue  # listed under the fast j
                     dx = x[j] + shift - xi
                     dz = z[j] - zi
-                    rc = ri + r[j] + skin
+                    rc = ri + r[j] + (reach[i] + reach[j])
                     if dx * dx + dz * dz < rc * rc:
                         if k >= cap:
                             return -1
@@ -327,11 +398,11 @@ def _forces(x, z, vx, vz, r, m, kn_wall, start, pj, shift, sum_radii, kn, a_damp
 
 
 @numba.njit(cache=True, error_model="numpy")
-def fastest_impact_squared(g, nb, wall_reach):
+def fastest_impact_squared(g, nb):
     """The square of the fastest impact the coming steps can see, the adaptive time step's input:
     the largest relative speed ``|v_j - v_i|`` over the Verlet list (a pair not in the list cannot
-    touch before the next rebuild) and the largest downward speed of a particle less than
-    ``wall_reach`` above the wall."""
+    touch before the next rebuild) and the largest downward speed of a particle less than twice
+    its reach above the wall."""
     x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius
     v2_max = 0.0
     for i in range(x.shape[0]):
@@ -344,7 +415,7 @@ def fastest_impact_squared(g, nb, wall_reach):
             dv2 = dvx * dvx + dvz * dvz
             if dv2 > v2_max:
                 v2_max = dv2
-        if vzi < 0.0 and z[i] - r[i] < wall_reach and vzi * vzi > v2_max:
+        if vzi < 0.0 and z[i] - r[i] < 2.0 * nb.reach[i] and vzi * vzi > v2_max:
             v2_max = vzi * vzi
     return v2_max
 
@@ -376,7 +447,7 @@ at most doubles the speed of a grain and so shortens the collision time by ``2^{
 def _adaptive_step(g, nb, s):
     """The MD step for the fastest impact the Verlet list allows (``t_c / steps_per_collision``
     at ``v_rel``), capped at ``dt_md``."""
-    v2_max = fastest_impact_squared(g, nb, s.skin)
+    v2_max = fastest_impact_squared(g, nb)
     if v2_max <= 0.0:
         return s.dt_md
     dt = s.collision_time_unit * math.pow(v2_max, -0.1)
@@ -410,10 +481,13 @@ def _blew_up(g, z_ceiling):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def run(g, nb, s, state):
+def run(g, nb, s, state, feed):
     """Advance the packing until static, the step cap, or a blow-up; returns a :class:`Status`.
 
-    ``g`` (:class:`Grains`) and ``state`` (:data:`KERNEL_STATE`) are advanced in place.  A
+    ``g`` (:class:`Grains`), ``feed`` (:class:`Feed`) and ``state`` (:data:`KERNEL_STATE`) are
+    advanced in place.  The feed's release level is the top ``z + r`` of the grains at rest on
+    the deposit (released, touched, slower than :data:`FALL_SPEED`), plus ``feed_height``; it only
+    rises, and starts at ``feed_height`` above the floor.  A
     Verlet-list overflow returns after the drift of a step with ``mid_step = 1`` and every other
     piece of state saved; called again with larger buffers ``nb``, the kernel rebuilds the list
     and finishes that step, so an overflow changes nothing (tested).
@@ -428,8 +502,16 @@ def run(g, nb, s, state):
     x_ref = np.empty(n)
     z_ref = np.empty(n)
     inv_m = 1.0 / m
-    half_skin2 = 0.25 * s.skin * s.skin
-    if build_neighbors(g, nb, s.width, s.skin, s.e_star, x_ref, z_ref) < 0:
+    reach = nb.reach
+    carried = feed.carried
+    n_carried = 0
+    for i in range(n):
+        if carried[i]:
+            n_carried += 1
+    st.carried = n_carried
+    st.release_level = max(st.release_level, s.feed_height)
+    slow2 = FALL_SPEED * FALL_SPEED
+    if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, s.e_star, x_ref, z_ref) < 0:
         return _NB_OVERFLOW
     st.rebuilds += 1
     mid_step = st.mid_step == 1
@@ -452,21 +534,30 @@ def run(g, nb, s, state):
                     fresh_list = False
             # --- velocity Verlet: half kick, drift ---
             need = False
+            feeding = st.carried > 0
             for i in range(n):
-                vx[i] += 0.5 * dt * fx[i] * inv_m[i]
-                vz[i] += 0.5 * dt * fz[i] * inv_m[i]
-                x[i] += dt * vx[i]
-                z[i] += dt * vz[i]
+                if feeding and carried[i]:
+                    z[i] += dt * vz[i]
+                    if z[i] < st.release_level:
+                        carried[i] = False
+                        st.carried -= 1
+                        vx[i] = feed.vx[i]
+                        vz[i] = feed.vz[i] - s.feed_speed
+                else:
+                    vx[i] += 0.5 * dt * fx[i] * inv_m[i]
+                    vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+                    x[i] += dt * vx[i]
+                    z[i] += dt * vz[i]
                 ddx = x[i] - x_ref[i]
                 ddz = z[i] - z_ref[i]
-                if ddx * ddx + ddz * ddz > half_skin2:
+                if ddx * ddx + ddz * ddz > reach[i] * reach[i]:
                     need = True
             if need:
                 bad = _blew_up(g, s.z_ceiling)
                 if bad >= 0:
                     st.dt = dt
                     return bad
-                if build_neighbors(g, nb, s.width, s.skin, s.e_star, x_ref, z_ref) < 0:
+                if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, s.e_star, x_ref, z_ref) < 0:
                     st.dt = dt
                     st.alpha = alpha
                     st.mid_step = 1
@@ -476,9 +567,26 @@ def run(g, nb, s, state):
         # FIRE minimises the conservative energy: no viscous term in that phase
         md = st.phase == _PHASE_MD
         forces(g, nb, s.damping_time if md else 0.0, s.floor_damping_time if md else 0.0, fx, fz)
-        for i in range(n):
-            vx[i] += 0.5 * dt * fx[i] * inv_m[i]
-            vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+        if st.carried > 0:
+            level = st.release_level - s.feed_height
+            for i in range(n):
+                touched = fx[i] != 0.0 or fz[i] != -m[i] * _GRAVITY
+                if carried[i]:
+                    if not touched:
+                        continue
+                    carried[i] = False  # struck by a grain bouncing off the deposit
+                    st.carried -= 1
+                    vx[i] = feed.vx[i]
+                    vz[i] = feed.vz[i] - s.feed_speed
+                elif touched and vx[i] * vx[i] + vz[i] * vz[i] < slow2 and z[i] + r[i] > level:
+                    level = z[i] + r[i]
+                vx[i] += 0.5 * dt * fx[i] * inv_m[i]
+                vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+            st.release_level = level + s.feed_height
+        else:
+            for i in range(n):
+                vx[i] += 0.5 * dt * fx[i] * inv_m[i]
+                vz[i] += 0.5 * dt * fz[i] * inv_m[i]
         st.steps += 1
         # --- FIRE velocity mixing ---
         if st.phase == _PHASE_FIRE:
@@ -514,7 +622,7 @@ def run(g, nb, s, state):
             if bad >= 0:
                 st.dt = dt
                 return bad
-            if st.fall_end == 0 and _fastest_fall(vz) < FALL_SPEED:
+            if st.fall_end == 0 and st.carried == 0 and _fastest_fall(vz) < FALL_SPEED:
                 st.fall_end = st.steps
             ke, res = static_measures(g, nb, fxe, fze)
             st.kinetic_energy = ke

@@ -55,7 +55,11 @@ properties:
       damping_ratio: {type: number, minimum: 0, description: "damping ratio of a mean particle's wall contact (optional; default 0.2)"}
       steps_per_collision: {type: number, exclusiveMinimum: 0, description: "time steps per Hertz collision time of the stiffest impact (optional; default 20)"}
       skin: {type: number, exclusiveMinimum: 0, description: "Verlet-list skin, d (optional; default 0.3)"}
-      gas_spacing: {type: number, minimum: 1, description: "lattice spacing of the initial gas in units of 2 r_max (optional; default 1.25)"}
+      fast_skin: {type: number, exclusiveMinimum: 0, description: "Verlet-list skin of a pair of grains moving faster than a free fall through one diameter, d; >= skin (optional; default 2.0)"}
+      gas_spacing: {type: number, minimum: 1, description: "mean spacing of the initial gas in units of 2 r_max (optional; default 3.0)"}
+      deposition: {enum: [fall, feed], description: "the gas falls from rest all at once, or is carried down at feed_speed and released feed_height above the deposit (optional; default fall)"}
+      feed_speed: {type: number, exclusiveMinimum: 0, description: "feed deposition: speed at which the gas is carried down, d / sqrt(d/g) (optional; default 5)"}
+      feed_height: {type: number, minimum: 0, description: "feed deposition: release height above the top of the deposit, d (optional; default 2)"}
       gas: {enum: [lattice, random], description: "positions of the initial gas: a jittered square lattice, or uniform and non-overlapping in the same box (optional; default random)"}
       adaptive_dt: {type: boolean, description: "MD step from the fastest impact the Verlet list allows, instead of the worst case of the whole fall (optional; default true)"}
       floor_damping: {type: number, minimum: 0, description: "tangential damping of the floor contact in units of its normal damping; zero at rest (optional; default 0)"}
