@@ -194,7 +194,8 @@ def _cmd_pack(args: argparse.Namespace) -> int:
     try:
         params = PackingParams(n=args.n, r_min=args.radii[0], r_max=args.radii[1], width=args.width,
                                deformation=args.deformation, protocol=args.protocol, max_steps=args.max_steps,
-                               gas=args.gas, gas_spacing=args.gas_spacing, floor_damping=args.floor_damping)
+                               gas=args.gas, gas_spacing=args.gas_spacing, floor_damping=args.floor_damping,
+                               deposition=args.deposition, feed_speed=args.feed_speed, feed_height=args.feed_height)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     if args.force and args.resume:
@@ -203,6 +204,12 @@ def _cmd_pack(args: argparse.Namespace) -> int:
     file_params = {"ensemble": args.ensemble, "base_seed": args.base_seed, **params.to_dict()}
     if args.friction > 0 and args.engine != "lammps":
         raise UsageError("--friction needs --engine lammps (granstat's engine is frictionless, as the paper)")
+    if args.engine == "lammps":
+        from .lammps import unsupported
+
+        why = unsupported(params)
+        if why:
+            raise UsageError(f"--engine lammps: {why}")
     try:
         make_packing = packing_maker(args.engine, args.friction, args.rolling_friction)
     except (PackingError, ValueError) as exc:
@@ -473,7 +480,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
 # --- parser --------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
-    from .engine import GASES, PROTOCOLS, PackingParams
+    from .engine import DEPOSITIONS, GASES, PROTOCOLS, PackingParams
     from .qmodel import LATTICES, MIN_LAYERS, MIN_SIZE
 
     defaults = PackingParams()
@@ -504,6 +511,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="initial gas: uniform non-overlapping positions, or a jittered square lattice")
     p.add_argument("--gas-spacing", type=_at_least_one, default=defaults.gas_spacing,
                    help="mean spacing of the initial gas in units of 2 r_max (3.0: the dilute limit of the bulk)")
+    p.add_argument("--deposition", choices=DEPOSITIONS, default=defaults.deposition,
+                   help="fall: the gas falls from rest all at once; feed: it is carried down at --feed-speed and "
+                        "each grain released --feed-height above the deposit")
+    p.add_argument("--feed-speed", type=positive_float, default=defaults.feed_speed,
+                   help="feed deposition: speed at which the gas is carried down (d / sqrt(d/g))")
+    p.add_argument("--feed-height", type=_nonnegative, default=defaults.feed_height,
+                   help="feed deposition: release height above the top of the deposit (d)")
     p.add_argument("--floor-damping", type=_nonnegative, default=defaults.floor_damping,
                    help="tangential damping of the floor contact in units of its normal damping (zero at rest; "
                         "1 lets every md packing come to rest)")

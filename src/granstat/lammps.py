@@ -171,12 +171,28 @@ run 0
     return path
 
 
+def unsupported(params: PackingParams) -> str | None:
+    """Why the deck cannot run ``params`` (a setting granstat's engine has and the deck has not),
+    or ``None``.  The deck lets the whole gas fall (``deposition: fall``) onto a floor with the
+    normal force law only (``floor_damping: 0``), at the fixed step ``params.dt``."""
+    if params.deposition != "fall":
+        return f"the LAMMPS engine lets the gas fall (deposition 'fall'), got deposition {params.deposition!r}"
+    if params.floor_damping != 0:
+        return f"the LAMMPS engine has no tangential floor damping (floor_damping 0), got {params.floor_damping!r}"
+    return None
+
+
 def make_packing_lammps(params: PackingParams, seed: int, *, label: str = "", friction: Friction | None = None,
                         lmp: str | None = None, keep: Path | None = None) -> Packing:
     """One static packing made by LAMMPS from granstat's initial gas (see the
     module docstring).  Raises :class:`PackingError` if LAMMPS is missing,
-    fails, or does not reach the static criterion within ``max_steps``."""
+    fails, or does not reach the static criterion within ``max_steps``, and
+    ``ValueError`` for parameters the deck cannot run (:func:`unsupported`)."""
     from .importers import ImportError_, default_lammps_columns, import_lammps
+
+    why = unsupported(params)
+    if why:
+        raise ValueError(why)
 
     exe = lmp or find_lmp()
     where = f"LAMMPS packing {label + ' ' if label else ''}(seed {seed})"

@@ -30,6 +30,7 @@ def _check_config(cfg):
     """Cross-key checks the JSON schema cannot express; each names the key."""
     from granstat.analysis import AnalysisConfig
     from granstat.engine import PackingParams
+    from granstat.lammps import unsupported as lammps_unsupported
 
     for role, name in roles(cfg).items():
         if name not in cfg["ensembles"]:
@@ -52,9 +53,11 @@ def _check_config(cfg):
         if source == "granstat" and ens.get("friction", 0):
             raise ValueError(f"config key 'ensembles.{name}.friction': needs 'engine: lammps'")
         try:
-            PackingParams(**packing_params(name, cfg))
+            params = PackingParams(**packing_params(name, cfg))
         except ValueError as exc:
             raise ValueError(f"config 'ensembles.{name}' / 'engine': {exc}") from None
+        if source == "lammps" and lammps_unsupported(params):
+            raise ValueError(f"config 'ensembles.{name}' / 'engine': {lammps_unsupported(params)}")
     for name in cfg["ensembles"]:
         try:
             AnalysisConfig.from_dict(analysis_config(name, cfg))
