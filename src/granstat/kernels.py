@@ -481,6 +481,12 @@ def _blew_up(g, z_ceiling):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _square(a, out):
+    for i in range(a.shape[0]):
+        out[i] = a[i] * a[i]
+
+
+@numba.njit(cache=True, error_model="numpy")
 def run(g, nb, s, state, feed):
     """Advance the packing until static, the step cap, or a blow-up; returns a :class:`Status`.
 
@@ -502,7 +508,7 @@ def run(g, nb, s, state, feed):
     x_ref = np.empty(n)
     z_ref = np.empty(n)
     inv_m = 1.0 / m
-    reach = nb.reach
+    reach2 = np.empty(n)
     carried = feed.carried
     n_carried = 0
     for i in range(n):
@@ -513,6 +519,7 @@ def run(g, nb, s, state, feed):
     slow2 = FALL_SPEED * FALL_SPEED
     if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, s.e_star, x_ref, z_ref) < 0:
         return _NB_OVERFLOW
+    _square(nb.reach, reach2)
     st.rebuilds += 1
     mid_step = st.mid_step == 1
     st.mid_step = 0
@@ -534,24 +541,34 @@ def run(g, nb, s, state, feed):
                     fresh_list = False
             # --- velocity Verlet: half kick, drift ---
             need = False
-            feeding = st.carried > 0
-            for i in range(n):
-                if feeding and carried[i]:
-                    z[i] += dt * vz[i]
-                    if z[i] < st.release_level:
-                        carried[i] = False
-                        st.carried -= 1
-                        vx[i] = feed.vx[i]
-                        vz[i] = feed.vz[i] - s.feed_speed
-                else:
+            if st.carried > 0:
+                for i in range(n):
+                    if carried[i]:
+                        z[i] += dt * vz[i]
+                        if z[i] < st.release_level:
+                            carried[i] = False
+                            st.carried -= 1
+                            vx[i] = feed.vx[i]
+                            vz[i] = feed.vz[i] - s.feed_speed
+                    else:
+                        vx[i] += 0.5 * dt * fx[i] * inv_m[i]
+                        vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+                        x[i] += dt * vx[i]
+                        z[i] += dt * vz[i]
+                    ddx = x[i] - x_ref[i]
+                    ddz = z[i] - z_ref[i]
+                    if ddx * ddx + ddz * ddz > reach2[i]:
+                        need = True
+            else:  # the loop without the feed's branches (it vectorises)
+                for i in range(n):
                     vx[i] += 0.5 * dt * fx[i] * inv_m[i]
                     vz[i] += 0.5 * dt * fz[i] * inv_m[i]
                     x[i] += dt * vx[i]
                     z[i] += dt * vz[i]
-                ddx = x[i] - x_ref[i]
-                ddz = z[i] - z_ref[i]
-                if ddx * ddx + ddz * ddz > reach[i] * reach[i]:
-                    need = True
+                    ddx = x[i] - x_ref[i]
+                    ddz = z[i] - z_ref[i]
+                    if ddx * ddx + ddz * ddz > reach2[i]:
+                        need = True
             if need:
                 bad = _blew_up(g, s.z_ceiling)
                 if bad >= 0:
@@ -562,6 +579,7 @@ def run(g, nb, s, state, feed):
                     st.alpha = alpha
                     st.mid_step = 1
                     return _NB_OVERFLOW
+                _square(nb.reach, reach2)
                 st.rebuilds += 1
                 fresh_list = True
         # FIRE minimises the conservative energy: no viscous term in that phase

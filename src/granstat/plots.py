@@ -123,7 +123,7 @@ def fig02(m: EnsembleMeasurement, pk: Packing) -> plt.Figure:
     a.set_xlim(0, 4)
     a.set_xlabel("$f$")
     a.set_ylabel("$P(f)$")
-    a.legend(frameon=False)
+    a.legend(frameon=False, loc="lower left", fontsize=8)
     a.set_title("(a)")
     ins = a.inset_axes([0.55, 0.45, 0.42, 0.4])
     ins.set_yscale("log")
