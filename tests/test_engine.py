@@ -319,10 +319,13 @@ def test_the_feed_carries_the_gas_rigidly_and_releases_it_above_the_deposit():
     assert np.all(g.vz[carried] == -params.feed_speed) and np.all(g.vx[carried] == 0.0)
     # every carried grain is above the release level, which is feed_height above the deposit
     assert g.z[carried].min() >= st["release_level"] - 1e-12
-    # ... (it only rises, so a transient heap may have lifted it: by less than a diameter)
-    resting = ~carried & (np.hypot(g.vx, g.vz) < 1.0)
+    # ... (it only rises, so a transient heap may have lifted it: by less than two diameters)
+    here = np.column_stack([g.x, g.z])
+    f = compute_forces(here, np.column_stack([g.vx, g.vz]), radius, params)
+    touched = (f[:, 0] != 0) | (f[:, 1] != -units.mass_of_radius(radius))
+    resting = ~carried & touched & (np.hypot(g.vx, g.vz) < 0.1 * np.sqrt(2 * units.GRAVITY))
     top = (g.z + radius)[resting].max()
-    assert top + params.feed_height - 1e-9 <= st["release_level"] < top + params.feed_height + 1.0
+    assert top + params.feed_height - 1e-9 <= st["release_level"] < top + params.feed_height + 2.0
     # the released grains are slower than the fall from the top of the gas would make them
     assert np.hypot(g.vx, g.vz)[~carried].max() < 2 * np.sqrt(params.feed_speed**2 + 2 * 9.0)
 

@@ -398,14 +398,17 @@ def _forces(x, z, vx, vz, r, m, kn_wall, start, pj, shift, sum_radii, kn, a_damp
 
 
 @numba.njit(cache=True, error_model="numpy")
-def fastest_impact_squared(g, nb):
+def fastest_impact_squared(g, nb, horizon):
     """The square of the fastest impact the coming steps can see, the adaptive time step's input:
-    the largest relative speed ``|v_j - v_i|`` over the Verlet list (a pair not in the list cannot
-    touch before the next rebuild) and the largest downward speed of a particle less than twice
-    its reach above the wall."""
+    the largest relative speed ``|v_j - v_i|`` of a pair of the Verlet list (a pair not in the
+    list cannot touch before the next rebuild) that touches or is closer than ``horizon |v_j -
+    v_i|``, and the largest downward speed of a particle closer to the wall than ``horizon |v_z|``."""
     x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius
+    h2 = horizon * horizon
     v2_max = 0.0
     for i in range(x.shape[0]):
+        xi = x[i]
+        zi = z[i]
         vxi = vx[i]
         vzi = vz[i]
         for k in range(nb.start[i], nb.start[i + 1]):
@@ -414,8 +417,13 @@ def fastest_impact_squared(g, nb):
             dvz = vz[j] - vzi
             dv2 = dvx * dvx + dvz * dvz
             if dv2 > v2_max:
-                v2_max = dv2
-        if vzi < 0.0 and z[i] - r[i] < 2.0 * nb.reach[i] and vzi * vzi > v2_max:
+                dx = x[j] + nb.shift[k] - xi
+                dz = z[j] - zi
+                gap = math.sqrt(dx * dx + dz * dz) - nb.sum_radii[k]
+                if gap <= 0.0 or gap * gap < h2 * dv2:
+                    v2_max = dv2
+        gap = zi - r[i]
+        if vzi < 0.0 and vzi * vzi > v2_max and (gap <= 0.0 or gap * gap < h2 * vzi * vzi):
             v2_max = vzi * vzi
     return v2_max
 
@@ -438,7 +446,8 @@ def static_measures(g, nb, fx_el, fz_el):
 
 IMPACT_EVERY = 10
 """The adaptive MD step is recomputed every ``IMPACT_EVERY`` steps and after every rebuild of the
-Verlet list.  In between, relative speeds change by ``g dt`` per step, or by a collision, which
+Verlet list, from the pairs that can meet before the next recomputation even at twice their
+relative speed: closer than ``2 IMPACT_EVERY dt_md |v_j - v_i|``.  In between, relative speeds change by ``g dt`` per step, or by a collision, which
 at most doubles the speed of a grain and so shortens the collision time by ``2^{-1/5}``: the
 ``steps_per_collision`` steps per collision become at least 17."""
 
@@ -447,7 +456,7 @@ at most doubles the speed of a grain and so shortens the collision time by ``2^{
 def _adaptive_step(g, nb, s):
     """The MD step for the fastest impact the Verlet list allows (``t_c / steps_per_collision``
     at ``v_rel``), capped at ``dt_md``."""
-    v2_max = fastest_impact_squared(g, nb)
+    v2_max = fastest_impact_squared(g, nb, 2.0 * IMPACT_EVERY * s.dt_md)
     if v2_max <= 0.0:
         return s.dt_md
     dt = s.collision_time_unit * math.pow(v2_max, -0.1)
@@ -492,8 +501,10 @@ def run(g, nb, s, state, feed):
 
     ``g`` (:class:`Grains`), ``feed`` (:class:`Feed`) and ``state`` (:data:`KERNEL_STATE`) are
     advanced in place.  The feed's release level is the top ``z + r`` of the grains at rest on
-    the deposit (released, touched, slower than :data:`FALL_SPEED`), plus ``feed_height``; it only
-    rises, and starts at ``feed_height`` above the floor.  A
+    the deposit (released, touched, slower than a tenth of :data:`FALL_SPEED`: a grain that bounces
+    off the deposit and is struck in the air does not count), plus ``feed_height``; it only rises
+    (a level below the deposit's top does no harm: a carried grain that is struck is released),
+    and starts at ``feed_height`` above the floor.  A
     Verlet-list overflow returns after the drift of a step with ``mid_step = 1`` and every other
     piece of state saved; called again with larger buffers ``nb``, the kernel rebuilds the list
     and finishes that step, so an overflow changes nothing (tested).
@@ -516,7 +527,7 @@ def run(g, nb, s, state, feed):
             n_carried += 1
     st.carried = n_carried
     st.release_level = max(st.release_level, s.feed_height)
-    slow2 = FALL_SPEED * FALL_SPEED
+    rest2 = (0.1 * FALL_SPEED) ** 2  # at rest on the deposit: touched and slower than this
     if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, s.e_star, x_ref, z_ref) < 0:
         return _NB_OVERFLOW
     _square(nb.reach, reach2)
@@ -596,7 +607,7 @@ def run(g, nb, s, state, feed):
                     st.carried -= 1
                     vx[i] = feed.vx[i]
                     vz[i] = feed.vz[i] - s.feed_speed
-                elif touched and vx[i] * vx[i] + vz[i] * vz[i] < slow2 and z[i] + r[i] > level:
+                elif touched and vx[i] * vx[i] + vz[i] * vz[i] < rest2 and z[i] + r[i] > level:
                     level = z[i] + r[i]
                 vx[i] += 0.5 * dt * fx[i] * inv_m[i]
                 vz[i] += 0.5 * dt * fz[i] * inv_m[i]
