@@ -268,6 +268,24 @@ def test_histogram_chi2_is_about_one_per_bin_for_one_distribution_and_large_for_
         histogram_chi2(a, Histogram.empty(np.linspace(0.0, 5.0, 41)))
 
 
+def test_the_error_of_a_shape_chi2_is_its_scatter_over_repeated_samples():
+    """Known truth: 150 repetitions of two samples from one distribution and from two (a 10 %
+    change of shape); the reported error of chi2/dof is its scatter in both cases (sqrt(2/dof)
+    alone would be 2-3x too small for the two different ones)."""
+    from granstat.summary import shape_chi2
+
+    rng = np.random.default_rng(11)
+    for shape_b, lo, hi in ((1.0, 0.8, 1.3), (1.2, 0.75, 1.33)):
+        values, errors = [], []
+        for _ in range(150):
+            v = shape_chi2(_exponential_histogram(rng, 1.0, 60, 200), _exponential_histogram(rng, shape_b, 60, 200))
+            values.append(v.value)
+            errors.append(v.err)
+        assert lo < np.mean(errors) / np.std(values) < hi
+        if shape_b != 1.0:
+            assert np.mean(values) > 2.0 and np.std(values) > 2.0 * np.sqrt(2.0 / 40)
+
+
 def test_compare_runs_gives_z_scores_and_flags_identical_values():
     import pandas as pd
 

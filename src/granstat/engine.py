@@ -36,10 +36,10 @@ Design
   oscillation period of the stiffest *static* contact, two ``r_min`` grains at
   the bottom carrying ``4 N <m> g / width`` (about 2-4 % overlap at the
   paper's softness).  With ``adaptive_dt`` (the default) ``v`` is the fastest
-  relative speed in the Verlet list and the fastest fall onto the floor,
-  recomputed every :data:`granstat.kernels.IMPACT_EVERY` steps and at every
-  rebuild (a pair outside the list cannot touch before the next rebuild): the
-  step follows the impacts that are happening, ~1.8x the fixed step while the
+  relative speed of a pair of the Verlet list that can meet before the step is
+  next recomputed (every :data:`granstat.kernels.IMPACT_EVERY` steps and at every
+  rebuild; a pair outside the list cannot touch before the next rebuild), and of
+  a grain that can reach the floor by then: the step follows the impacts that are happening, ~1.8x the fixed step while the
   gas is young and at the cap once it has landed.  Without it ``v`` is the
   worst case of the whole run, the free-fall speed ``sqrt(2 g H_gas)`` from
   the top of the gas (impacts reach ~9 % overlap at the paper's softness).

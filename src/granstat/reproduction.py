@@ -285,7 +285,7 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
     put("pf_crystal_vs_amorphous", summary.shape_chi2(crys.forces.f_bulk, amor.forces.f_bulk),
         "chi2/dof of the bulk P(f), f < 4, every contact; error sqrt(2/dof)")
     for key, pick in PF_CRYSTAL_READINGS.items():
-        put(key, summary.shape_chi2(pick(crys), pick(amor)), "chi2/dof, f < 4; error sqrt(2/dof)")
+        put(key, summary.shape_chi2(pick(crys), pick(amor)), "chi2/dof, f < 4; error of a noncentral chi2")
     put("pf_l2l_plateau", summary.plateau_ratio(amor.forces.f_l2l),
         f"max P(f) on [0.3, 1.2] / P(f) on [0.1, 0.2], bottom rule '{amor.config.nc_rule_bottom}'")
     put("pf_l2l_plateau_topological", summary.plateau_ratio(amor.force_readings.f_l2l_topological),

@@ -116,12 +116,17 @@ def peak_position(h: Histogram, lo: float = 0.2, hi: float = 2.0) -> Value:
 
 
 def shape_chi2(a: Histogram, b: Histogram, x_max: float = 4.0) -> Value:
-    """chi^2/dof of two measured distributions below ``x_max`` (:func:`granstat.stats.histogram_chi2`),
-    with the error ``sqrt(2 / dof)`` of chi^2/dof for one distribution: "indistinguishable" is 1."""
+    """chi^2/dof of two measured distributions below ``x_max`` (:func:`granstat.stats.histogram_chi2`):
+    "indistinguishable" is 1.  Its error is that of a noncentral chi^2 with ``dof`` degrees of
+    freedom and noncentrality ``lambda = chi^2 - dof`` (the squared distance of the two true
+    distributions in units of the errors), ``sqrt(2 (dof + 2 lambda)) / dof``: ``sqrt(2 / dof)`` for
+    one distribution, and larger, as the sampling scatter of ``chi^2`` is, for two different ones."""
     from .stats import histogram_chi2
 
     chi2, dof = histogram_chi2(a, b, x_max)
-    return Value(chi2 / max(dof, 1), float(np.sqrt(2.0 / max(dof, 1))))
+    dof = max(dof, 1)
+    lam = max(chi2 - dof, 0.0)
+    return Value(chi2 / dof, float(np.sqrt(2.0 * (dof + 2.0 * lam)) / dof))
 
 
 def plateau_ratio(h: Histogram, peak: tuple[float, float] = (0.3, 1.2), low: tuple[float, float] = (0.1, 0.2)) -> Value:
