@@ -538,6 +538,10 @@ def run(g, nb, s, state, feed):
     if not mid_step:
         md = st.phase == _PHASE_MD
         forces(g, nb, s.damping_time if md else 0.0, s.floor_damping_time if md else 0.0, fx, fz)
+    for i in range(n):
+        if carried[i]:  # the feed carries its grains without force
+            fx[i] = 0.0
+            fz[i] = 0.0
     dt = st.dt
     alpha = st.alpha
     while st.steps < s.max_steps:
@@ -552,34 +556,24 @@ def run(g, nb, s, state, feed):
                     fresh_list = False
             # --- velocity Verlet: half kick, drift ---
             need = False
+            # a carried grain has zero force (set below) and the feed's velocity: this moves it
+            # rigidly down at feed_speed
+            for i in range(n):
+                vx[i] += 0.5 * dt * fx[i] * inv_m[i]
+                vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+                x[i] += dt * vx[i]
+                z[i] += dt * vz[i]
+                ddx = x[i] - x_ref[i]
+                ddz = z[i] - z_ref[i]
+                if ddx * ddx + ddz * ddz > reach2[i]:
+                    need = True
             if st.carried > 0:
                 for i in range(n):
-                    if carried[i]:
-                        z[i] += dt * vz[i]
-                        if z[i] < st.release_level:
-                            carried[i] = False
-                            st.carried -= 1
-                            vx[i] = feed.vx[i]
-                            vz[i] = feed.vz[i] - s.feed_speed
-                    else:
-                        vx[i] += 0.5 * dt * fx[i] * inv_m[i]
-                        vz[i] += 0.5 * dt * fz[i] * inv_m[i]
-                        x[i] += dt * vx[i]
-                        z[i] += dt * vz[i]
-                    ddx = x[i] - x_ref[i]
-                    ddz = z[i] - z_ref[i]
-                    if ddx * ddx + ddz * ddz > reach2[i]:
-                        need = True
-            else:  # the loop without the feed's branches (it vectorises)
-                for i in range(n):
-                    vx[i] += 0.5 * dt * fx[i] * inv_m[i]
-                    vz[i] += 0.5 * dt * fz[i] * inv_m[i]
-                    x[i] += dt * vx[i]
-                    z[i] += dt * vz[i]
-                    ddx = x[i] - x_ref[i]
-                    ddz = z[i] - z_ref[i]
-                    if ddx * ddx + ddz * ddz > reach2[i]:
-                        need = True
+                    if carried[i] and z[i] < st.release_level:
+                        carried[i] = False
+                        st.carried -= 1
+                        vx[i] = feed.vx[i]
+                        vz[i] = feed.vz[i] - s.feed_speed
             if need:
                 bad = _blew_up(g, s.z_ceiling)
                 if bad >= 0:
@@ -602,6 +596,8 @@ def run(g, nb, s, state, feed):
                 touched = fx[i] != 0.0 or fz[i] != -m[i] * _GRAVITY
                 if carried[i]:
                     if not touched:
+                        fx[i] = 0.0
+                        fz[i] = 0.0
                         continue
                     carried[i] = False  # struck by a grain bouncing off the deposit
                     st.carried -= 1
