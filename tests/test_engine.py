@@ -299,12 +299,11 @@ def test_the_feed_carries_the_gas_rigidly_and_releases_it_above_the_deposit():
     force; a grain is released only below the release level (``feed_height`` above the top of
     the deposit at rest) or when struck, and then moves with its gas velocity added."""
     from granstat import kernels
-    from granstat.engine import _grains, _run, initial_gas, kernel_settings
+    from granstat.engine import _grains, _run, initial_feed, initial_gas, kernel_settings
 
     params = PackingParams(n=300, width=12.0, deposition="feed", feed_speed=4.0, feed_height=2.0)
     pos, vel, radius = initial_gas(params, np.random.default_rng(2))
-    feed = kernels.Feed(np.ones(params.n, np.bool_), vel[:, 0].copy(), vel[:, 1].copy())
-    start = np.column_stack([np.zeros(params.n), np.full(params.n, -params.feed_speed)])
+    feed, start = initial_feed(params, vel)
     g = _grains(pos, start, radius, params)
     settings = kernel_settings(params, max_steps=4000)._replace(ke_tol=-1.0, force_tol=-1.0, fire=False)
     state = kernels.new_state(settings.dt_md, 0.0)

@@ -39,7 +39,8 @@ Design
   relative speed of a pair of the Verlet list that can meet before the step is
   next recomputed (every :data:`granstat.kernels.IMPACT_EVERY` steps and at every
   rebuild; a pair outside the list cannot touch before the next rebuild), and of
-  a grain that can reach the floor by then: the step follows the impacts that are happening, ~1.8x the fixed step while the
+  a grain that can reach the floor by then: the step follows the impacts that are
+  happening, ~1.8x the fixed step while the
   gas is young and at the cap once it has landed.  Without it ``v`` is the
   worst case of the whole run, the free-fall speed ``sqrt(2 g H_gas)`` from
   the top of the gas (impacts reach ~9 % overlap at the paper's softness).
@@ -326,6 +327,16 @@ def initial_gas(params: PackingParams, rng: np.random.Generator) -> tuple[np.nda
     return np.column_stack([x % params.width, z]), vel, radius
 
 
+def initial_feed(params: PackingParams, velocity: np.ndarray) -> tuple[kernels.Feed | None, np.ndarray]:
+    """The :class:`granstat.kernels.Feed` of the ``feed`` deposition and the gas's starting
+    velocities: every grain carried, at ``(0, -feed_speed)``, keeping ``velocity`` for its release.
+    ``(None, velocity)`` for the ``fall`` deposition."""
+    if params.deposition != "feed":
+        return None, velocity
+    feed = kernels.Feed(np.ones(params.n, np.bool_), velocity[:, 0].copy(), velocity[:, 1].copy())
+    return feed, np.column_stack([np.zeros(params.n), np.full(params.n, -params.feed_speed)])
+
+
 def _lattice_positions(params: PackingParams, radius: np.ndarray, rng: np.random.Generator):
     n = params.n
     a = 2.0 * params.r_max * params.gas_spacing
@@ -427,10 +438,7 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "", neighbor_
     """
     rng = np.random.default_rng(seed)
     pos, vel, radius = initial_gas(params, rng)
-    feed = None
-    if params.deposition == "feed":
-        feed = kernels.Feed(np.ones(params.n, np.bool_), vel[:, 0].copy(), vel[:, 1].copy())
-        vel = np.column_stack([np.zeros(params.n), np.full(params.n, -params.feed_speed)])
+    feed, vel = initial_feed(params, vel)
     g = _grains(pos, vel, radius, params)
     x, z, radius, mass, kn_wall = g.x, g.z, g.radius, g.mass, g.kn_wall
     settings = kernel_settings(params)

@@ -13,7 +13,7 @@ Structures
   prefactor of the wall contact); the kernels update positions and velocities in place.
 * :class:`VerletList` -- a Verlet list in CSR form, each pair once, with per-pair constants
   (image shift, sum of radii, Hertz prefactor) and each particle's *reach*, how far it may move
-  before the list must be rebuilt: half the skin, or half of ``fast_skin`` for a particle falling
+  before the list must be rebuilt: half the skin, or half of ``fast_skin`` for a particle moving
   faster than :data:`FALL_SPEED` at the rebuild (see :func:`build_neighbors`).
 * :class:`Feed` -- the grains still carried down by the feed, and the velocities they get when
   they are released (the ``feed`` deposition, :mod:`granstat.engine`).
@@ -125,7 +125,7 @@ class KernelSettings(NamedTuple):
     width: float
     skin: float
     fast_skin: float
-    """Skin of a pair of fast particles (each falling faster than :data:`FALL_SPEED` at the rebuild):
+    """Skin of a pair of fast particles (each moving faster than :data:`FALL_SPEED` at the rebuild):
     their reach is ``fast_skin / 2`` instead of ``skin / 2``."""
     e_star: float
     damping_time: float
@@ -447,9 +447,10 @@ def static_measures(g, nb, fx_el, fz_el):
 IMPACT_EVERY = 10
 """The adaptive MD step is recomputed every ``IMPACT_EVERY`` steps and after every rebuild of the
 Verlet list, from the pairs that can meet before the next recomputation even at twice their
-relative speed: closer than ``2 IMPACT_EVERY dt_md |v_j - v_i|``.  In between, relative speeds change by ``g dt`` per step, or by a collision, which
-at most doubles the speed of a grain and so shortens the collision time by ``2^{-1/5}``: the
-``steps_per_collision`` steps per collision become at least 17."""
+relative speed: closer than ``2 IMPACT_EVERY dt_md |v_j - v_i|``.  In between, relative speeds
+change by ``g dt`` per step, or by a collision, which at most doubles the speed of a grain and so
+shortens the collision time by ``2^{-1/5}``: the ``steps_per_collision`` steps per collision
+become at least 17."""
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -487,6 +488,15 @@ def _blew_up(g, z_ceiling):
         if z[i] < -r[i] or z[i] > z_ceiling:
             return _LEFT_BOX
     return -1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _release(i, g, feed, s, st):
+    """The feed lets grain ``i`` go: from now on it moves freely, with its gas velocity added."""
+    feed.carried[i] = False
+    st.carried -= 1
+    g.vx[i] = feed.vx[i]
+    g.vz[i] = feed.vz[i] - s.feed_speed
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -570,10 +580,7 @@ def run(g, nb, s, state, feed):
             if st.carried > 0:
                 for i in range(n):
                     if carried[i] and z[i] < st.release_level:
-                        carried[i] = False
-                        st.carried -= 1
-                        vx[i] = feed.vx[i]
-                        vz[i] = feed.vz[i] - s.feed_speed
+                        _release(i, g, feed, s, st)
             if need:
                 bad = _blew_up(g, s.z_ceiling)
                 if bad >= 0:
@@ -599,10 +606,7 @@ def run(g, nb, s, state, feed):
                         fx[i] = 0.0
                         fz[i] = 0.0
                         continue
-                    carried[i] = False  # struck by a grain bouncing off the deposit
-                    st.carried -= 1
-                    vx[i] = feed.vx[i]
-                    vz[i] = feed.vz[i] - s.feed_speed
+                    _release(i, g, feed, s, st)  # struck by a grain bouncing off the deposit
                 elif touched and vx[i] * vx[i] + vz[i] * vz[i] < rest2 and z[i] + r[i] > level:
                     level = z[i] + r[i]
                 vx[i] += 0.5 * dt * fx[i] * inv_m[i]

@@ -56,8 +56,9 @@ def _check_config(cfg):
             params = PackingParams(**packing_params(name, cfg))
         except ValueError as exc:
             raise ValueError(f"config 'ensembles.{name}' / 'engine': {exc}") from None
-        if source == "lammps" and lammps_unsupported(params):
-            raise ValueError(f"config 'ensembles.{name}' / 'engine': {lammps_unsupported(params)}")
+        why = lammps_unsupported(params) if source == "lammps" else None
+        if why:
+            raise ValueError(f"config 'ensembles.{name}' / 'engine': {why}")
     for name in cfg["ensembles"]:
         try:
             AnalysisConfig.from_dict(analysis_config(name, cfg))
