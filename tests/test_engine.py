@@ -253,7 +253,7 @@ def test_the_verlet_list_holds_every_pair_that_can_touch_before_the_next_rebuild
     g = _grains(pos, vel, radius, params)
     nb = kernels.verlet_buffers(params.n, 200 * params.n)
     npairs = kernels.build_neighbors(g, nb, width, params.skin, params.fast_skin, params.e_star,
-                                     np.empty(params.n), np.empty(params.n))
+                                     np.empty(params.n), np.empty(params.n), np.zeros(params.n, np.bool_), np.inf)
     reach = nb.reach.copy()
     if width < 10:
         assert reach.max() < params.fast_skin / 2
@@ -327,6 +327,54 @@ def test_the_feed_carries_the_gas_rigidly_and_releases_it_above_the_deposit():
     assert top + params.feed_height - 1e-9 <= st["release_level"] < top + params.feed_height + 2.0
     # the released grains are slower than the fall from the top of the gas would make them
     assert np.hypot(g.vx, g.vz)[~carried].max() < 2 * np.sqrt(params.feed_speed**2 + 2 * 9.0)
+
+
+def test_pairs_of_carried_grains_high_above_the_release_level_are_left_out_of_the_verlet_list():
+    """The list with carried grains is the plain list without exactly the pairs of two carried
+    grains both above ``carried_above``, every other pair in the same order."""
+    from granstat import kernels
+    from granstat.engine import _grains, initial_gas
+
+    params = PackingParams(n=300, width=12.0, gas_spacing=1.3)
+    pos, vel, radius = initial_gas(params, np.random.default_rng(4))
+    carried = pos[:, 1] > 10.0
+    lists = {}
+    for above, mask in ((np.inf, np.zeros(params.n, np.bool_)), (20.0, carried)):
+        g = _grains(pos, vel * 10.0, radius, params)
+        nb = kernels.verlet_buffers(params.n, 100 * params.n)
+        k = kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.e_star,
+                                    np.empty(params.n), np.empty(params.n), mask, above)
+        lists[above] = [(i, j) for i in range(params.n) for j in nb.j[nb.start[i]:nb.start[i + 1]]]
+        assert len(lists[above]) == k
+    rigid = carried & (pos[:, 1] > 20.0)
+    kept = [(i, j) for i, j in lists[np.inf] if not (rigid[i] and rigid[j])]
+    assert lists[20.0] == kept
+    assert len(kept) < len(lists[np.inf]) - 50
+
+
+def test_leaving_the_rigid_feed_out_of_the_verlet_list_changes_no_force():
+    """At a fixed step a fed deposit with the pairs of carried grains left out of the list
+    follows the trajectory with every pair listed to
+    rounding, through hundreds of releases; a released grain missing a partner would show as a
+    difference of the order of an overlap."""
+    from granstat import kernels
+    from granstat.engine import _grains, _run, initial_feed, initial_gas, kernel_settings
+
+    # a dense, hot gas and no margin: released grains hit carried ones all the time
+    params = PackingParams(n=300, width=12.0, deposition="feed", gas_spacing=1.1, gas_speed=2.0)
+    pos, vel, radius = initial_gas(params, np.random.default_rng(6))
+    ends = {}
+    for margin in (0.0, np.inf):
+        feed, start = initial_feed(params, vel)
+        g = _grains(pos, start, radius, params)
+        settings = kernel_settings(params, dt=params.dt, max_steps=1500,
+                                   static_criterion=False)._replace(feed_rigid_margin=margin)
+        state = kernels.new_state(params.dt, 0.0)
+        assert _run(g, settings, state, 16 * params.n, feed) == kernels.Status.STEP_CAP
+        ends[margin] = (np.column_stack([g.x % params.width, g.z, g.vx, g.vz]), int(state[0]["carried"]))
+    (a, carried_a), (b, carried_b) = ends[0.0], ends[np.inf]
+    assert carried_a == carried_b and 50 < params.n - carried_a < params.n - 50
+    assert np.abs(a - b).max() < 1e-8
 
 
 def test_a_fed_deposit_comes_to_rest_in_force_balance_and_repeats_bit_for_bit():

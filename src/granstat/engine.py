@@ -403,6 +403,7 @@ def kernel_settings(params: PackingParams, *, dt: float | None = None, max_steps
         dt_md=dt_md,
         adaptive_dt=bool(params.adaptive_dt and not fixed), collision_time_unit=params.collision_step(1.0),
         feed_speed=float(params.feed_speed), feed_height=float(params.feed_height),
+        feed_rigid_margin=float(params.fast_skin),
         fire=params.protocol == "fire" and static_criterion, settle_ke=float(params.settle_ke),
         ke_tol=float(params.ke_tol) if static_criterion else -1.0,
         force_tol=float(params.force_tol) if static_criterion else -1.0,
@@ -513,7 +514,7 @@ def compute_forces(position: np.ndarray, velocity: np.ndarray, radius: np.ndarra
     nb = kernels.verlet_buffers(radius.size, max(64, 32 * radius.size))
     x_ref, z_ref = np.empty_like(g.x), np.empty_like(g.z)
     if kernels.build_neighbors(g, nb, float(params.width), float(params.skin), float(params.fast_skin),
-                               float(params.e_star), x_ref, z_ref) < 0:
+                               float(params.e_star), x_ref, z_ref, np.zeros(radius.size, np.bool_), np.inf) < 0:
         raise RuntimeError("neighbour list overflow")
     fx, fz = np.zeros_like(g.x), np.zeros_like(g.z)
     a = params.damping_time if damping else 0.0

@@ -143,6 +143,10 @@ class KernelSettings(NamedTuple):
     """Speed at which the :class:`Feed` carries its grains down."""
     feed_height: float
     """Height above the deposit's surface at which the feed releases its grains."""
+    feed_rigid_margin: float
+    """Pairs of carried grains higher than this above the release level are left out of the
+    Verlet list (they move rigidly; ``inf`` lists them all, as :func:`run` gives the same
+    trajectory either way)."""
     fire: bool
     """The ``fire`` protocol: FIRE takes over once the deposit has settled."""
     settle_ke: float
@@ -203,7 +207,7 @@ def verlet_buffers(n: int, capacity: int) -> VerletList:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref):
+def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried, carried_above):
     """Verlet list from a cell list; periodic in x.
 
     Wraps ``x`` into [0, width) first and stores each pair's lateral image shift, so the list
@@ -221,6 +225,11 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref):
     cutoff, and is listed under it.  The pairs of each ``i`` come in a fixed order (cell offsets
     in z, then x, then descending ``j``), which fixes the summation order of the forces and so
     the trajectory, bit for bit; with no fast particle the list is that of a single skin.
+
+    A pair of two grains of the :class:`Feed` (``carried``) that are both above ``carried_above``
+    is not listed: the feed moves them rigidly, so they cannot touch while both are carried (the
+    stepping loop rebuilds the list before either can be released, :func:`run`).  Pass no carried
+    grain for a plain list.
     """
     x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius
     reach = nb.reach
@@ -299,6 +308,7 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref):
         zi = z[i]
         ri = r[i]
         fast_i = reach[i] > slow_reach
+        rigid_i = carried[i] and zi > carried_above
         span = k_fast if fast_i else 1
         for dzc in range(-span, span + 1):
             jz = cz[i] + dzc
@@ -325,6 +335,8 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref):
                             break
                         if n_fast > 0 and reach[j] > slow_reach:
                             continue  # listed under the fast j
+                    if rigid_i and carried[j] and z[j] > carried_above:
+                        continue  # moved together by the feed
                     dx = x[j] + shift - xi
                     dz = z[j] - zi
                     rc = ri + r[j] + (reach[i] + reach[j])
@@ -500,6 +512,23 @@ def _release(i, g, feed, s, st):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _rigid_above(st, s):
+    """The height above which pairs of carried grains are left out of the Verlet list:
+    ``feed_rigid_margin`` above the release level (none while nothing is carried).  Until the next
+    rebuild a grain moves at most ``fast_skin / 2``, so a grain that was above that height at the
+    build is released either when struck or once the level has risen to within ``fast_skin / 2``
+    of it: :func:`_was_rigid` tells, and the list is rebuilt before the released grain's next
+    force."""
+    return st.release_level + s.feed_rigid_margin if st.carried > 0 else np.inf
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _was_rigid(z, carried_above, s):
+    """Whether a grain now at height ``z`` may have been above ``carried_above`` at the last build."""
+    return z + 0.5 * s.fast_skin > carried_above
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _square(a, out):
     for i in range(a.shape[0]):
         out[i] = a[i] * a[i]
@@ -538,13 +567,15 @@ def run(g, nb, s, state, feed):
     st.carried = n_carried
     st.release_level = max(st.release_level, s.feed_height)
     rest2 = (0.1 * FALL_SPEED) ** 2  # at rest on the deposit: touched and slower than this
-    if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, s.e_star, x_ref, z_ref) < 0:
+    carried_above = _rigid_above(st, s)
+    if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, s.e_star, x_ref, z_ref, carried, carried_above) < 0:
         return _NB_OVERFLOW
     _square(nb.reach, reach2)
     st.rebuilds += 1
     mid_step = st.mid_step == 1
     st.mid_step = 0
     fresh_list = True
+    released_rigid = False  # a grain left the feed whose pairs with carried grains are not listed
     if not mid_step:
         md = st.phase == _PHASE_MD
         forces(g, nb, s.damping_time if md else 0.0, s.floor_damping_time if md else 0.0, fx, fz)
@@ -581,12 +612,19 @@ def run(g, nb, s, state, feed):
                 for i in range(n):
                     if carried[i] and z[i] < st.release_level:
                         _release(i, g, feed, s, st)
+                        if _was_rigid(z[i], carried_above, s):
+                            need = True
+            if released_rigid:
+                need = True
+                released_rigid = False
             if need:
                 bad = _blew_up(g, s.z_ceiling)
                 if bad >= 0:
                     st.dt = dt
                     return bad
-                if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, s.e_star, x_ref, z_ref) < 0:
+                carried_above = _rigid_above(st, s)
+                if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, s.e_star, x_ref, z_ref, carried,
+                                   carried_above) < 0:
                     st.dt = dt
                     st.alpha = alpha
                     st.mid_step = 1
@@ -607,6 +645,8 @@ def run(g, nb, s, state, feed):
                         fz[i] = 0.0
                         continue
                     _release(i, g, feed, s, st)  # struck by a grain bouncing off the deposit
+                    if _was_rigid(z[i], carried_above, s):
+                        released_rigid = True
                 elif touched and vx[i] * vx[i] + vz[i] * vz[i] < rest2 and z[i] + r[i] > level:
                     level = z[i] + r[i]
                 vx[i] += 0.5 * dt * fx[i] * inv_m[i]
