@@ -300,6 +300,12 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
         c = cz[i] * ncx + cx[i]
         members[fill[c]] = i
         fill[c] += 1
+    # the top of the grains that are not rigidly carried: a rigid grain further above has no partner
+    z_open = -1e300
+    for i in range(n):
+        if not (carried[i] and z[i] > carried_above) and z[i] > z_open:
+            z_open = z[i]
+    beyond = r_max + fast_reach if fast_reach > slow_reach else r_max + slow_reach
     cap = nb.j.shape[0]
     k = 0
     for i in range(n):
@@ -309,6 +315,8 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
         ri = r[i]
         fast_i = reach[i] > slow_reach
         rigid_i = carried[i] and zi > carried_above
+        if rigid_i and zi - z_open > ri + reach[i] + beyond:
+            continue
         span = k_fast if fast_i else 1
         for dzc in range(-span, span + 1):
             jz = cz[i] + dzc
