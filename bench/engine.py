@@ -2,16 +2,18 @@
 
 Prints, on one thread:
   * numba compile time (first call, cache disabled for the measurement);
-  * MD throughput in particle-steps per second on the falling gas (the deposit's first 20000
-    steps from the initial gas) and on a settled pile (a static packing, 20000 steps: where
-    contacts dominate), for granstat and -- where `lmp` (Debian package `lammps`) is installed --
-    for LAMMPS on the same state with the same force law, floor, time step and skin
-    (granstat.lammps.deck_header), both measured in this run, and their ratio;
-  * for each protocol, the median over SEEDS seeds of the steps per static packing, split into
-    the fall (until no particle falls faster than sqrt(2 g d)), the settling (MD after the fall)
-    and FIRE, and of the wall time, also scaled to the reference machine with LAMMPS as the
-    yardstick (LAMMPS on one fixed state, :data:`YARDSTICK`; the speed of a shared virtual machine
-    drifts by 30-40 % from day to day).
+  * MD throughput in particle-steps per second on the falling gas (the first 20000 steps of the
+    ``fall`` deposition from the initial gas, which LAMMPS can run too) and on a settled pile (a
+    static packing of that deposition, 20000 steps: where contacts dominate), for granstat and --
+    where `lmp` (Debian package `lammps`) is installed -- for LAMMPS on the same state with the
+    same force law, floor, time step and skin (granstat.lammps.deck_header), both measured in this
+    run, and their ratio;
+  * for each protocol, with the workflow's preparation, the median over SEEDS seeds of the steps
+    per static packing, split into the deposit (until nothing is carried by the feed and no
+    particle falls faster than sqrt(2 g d)), the settling (MD after it) and FIRE, and of the wall
+    time, also scaled to the reference machine with LAMMPS as the yardstick (LAMMPS on one fixed
+    state, :data:`YARDSTICK`; the speed of a shared virtual machine drifts by 30-40 % from day to
+    day).
 
 Usage: python bench/engine.py [SEEDS] [MD_SEEDS] [key=value ...]
 (``key=value`` override granstat.engine.PackingParams, e.g. ``adaptive_dt=0 gas_spacing=1.25``;
@@ -20,6 +22,7 @@ the defaults are those of the workflow's amorphous ensemble).
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import shutil
 import subprocess
@@ -39,7 +42,7 @@ LAMMPS_REFERENCE = 1.1e7
 were set, on :data:`YARDSTICK`: the first 20000 steps of the falling gas of granstat 0.1's
 preparation (a lattice gas at spacing 1.25), timed with LAMMPS' start-up included, as then (LAMMPS measured
 8.3e6 and 1.14e7 here on two days)."""
-YARDSTICK = dict(gas="lattice", gas_spacing=1.25, adaptive_dt=False)
+YARDSTICK = dict(gas="lattice", gas_spacing=1.25, adaptive_dt=False, deposition="fall")
 
 THROUGHPUT_STEPS = 20000
 
@@ -134,8 +137,9 @@ def main() -> None:
     seeds = int(numbers[0]) if numbers else 8
     md_seeds = int(numbers[1]) if len(numbers) > 1 else seeds
     params = paper_params(parse_overrides([a for a in sys.argv[1:] if "=" in a]))
+    fall = dataclasses.replace(params, deposition="fall")  # the throughput states: both engines run them
     print(f"paper system: N={params.n}, radii {params.r_min}-{params.r_max}, width {params.width}, gas_spacing "
-          f"{params.gas_spacing}, fixed dt={params.dt:.4g}, adaptive dt: {params.adaptive_dt} (cap "
+          f"{params.gas_spacing}, deposition {params.deposition}, fixed dt of the fall={fall.dt:.4g}, adaptive dt: {params.adaptive_dt} (cap "
           f"{params.dt_cap:.4g}), FIRE dt_max={params.fire_dt_max:.4g}")
     print(f"numba compile time (no cache): {compile_time():.1f} s")
     lmp = shutil.which("lmp") or shutil.which("lmp_serial")
@@ -147,18 +151,18 @@ def main() -> None:
               f"(the reference machine: {LAMMPS_REFERENCE:.2g})", flush=True)
     else:
         print("LAMMPS not installed (apt-get install lammps): no yardstick")
-    for name, state in states(params).items():
-        ours = granstat_throughput(params, state)
+    for name, state in states(fall).items():
+        ours = granstat_throughput(fall, state)
         line = f"{name}: granstat {ours:.3g} particle-steps/s (1 thread, fixed dt)"
         if lmp:
-            theirs = lammps_throughput(lmp, params, state)
+            theirs = lammps_throughput(lmp, fall, state)
             line += f"; LAMMPS {theirs:.3g}; granstat / LAMMPS = {ours / theirs:.2f}"
         print(line, flush=True)
     for protocol, n in (("fire", seeds), ("md", md_seeds)):
         if n == 0:
             continue
         r = packings(PackingParams(**{**params.to_dict(), "protocol": protocol}), n)
-        print(f"protocol {protocol:>4}: median {r['steps']:.0f} steps (fall {r['fall']:.0f}, settle {r['settle']:.0f}, "
+        print(f"protocol {protocol:>4}: median {r['steps']:.0f} steps (deposit {r['fall']:.0f}, settle {r['settle']:.0f}, "
               f"FIRE {r['fire']:.0f}), {r['wall']:.2f} s per static packing ({n - r['failed']}/{n} static)", flush=True)
         if yardstick:
             print(f"    scaled to the reference machine (the yardstick at {LAMMPS_REFERENCE:.2g}): "

@@ -35,7 +35,9 @@ ensembles:
   md_lammps: {engine: lammps, realizations: 4, n: 150, r_min: 0.4, r_max: 0.6, width: 8.0,
               deformation: 1.0e-3, nc_rule_bulk: none, nc_rule_bottom: angle, skip_failed: true}
 
-engine: {gas: lattice, gas_spacing: 1.25}   # the dense gas: a short fall, so that CI stays fast (the paper config uses the dilute default)
+# the dense gas falling at once: a short deposit, so that CI stays fast (the paper config feeds the
+# dilute gas; the feed is what LAMMPS cannot run, and this file has a LAMMPS ensemble)
+engine: {gas: lattice, gas_spacing: 1.25, deposition: fall}
 
 analysis:
   bulk: [10.0, 30.0]

@@ -54,7 +54,9 @@ ensembles:
 
 hard_particles: {amorphous: amorphous_hard, crystalline: crystalline_hard}   # soft (the paper roles) vs hard
 
-engine: {}                   # optional overrides of granstat.engine.PackingParams (e.g. settle_ke)
+engine:                      # overrides of granstat.engine.PackingParams (config/README.md)
+  deposition: feed           # the converged preparation (README, Preparation): the dilute gas (spacing 3.0)
+                             # fed onto the deposit at bounded impacts; `fall` = the gas falling all at once
 
 analysis:
   bulk: [10.0, 30.0]

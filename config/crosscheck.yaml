@@ -33,5 +33,6 @@ ensembles:
 
 engine:
   max_steps: 1500000
+  deposition: fall           # the deposition both engines run (config/config.yaml feeds the gas)
 
 crosscheck: {granstat: md_granstat, lammps: md_lammps}

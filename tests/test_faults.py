@@ -104,7 +104,7 @@ def test_bad_packing_file_stops_with_its_name(tmp_path, reference_run, damage):
 def test_packing_that_fails_the_static_criterion_is_never_measured(tmp_path):
     wd = _copy_workflow(tmp_path)
     cfg = yaml.safe_load(open(wd / "config/ci.yaml"))
-    cfg["engine"] = {"max_steps": 3000}
+    cfg["engine"] = {**cfg["engine"], "max_steps": 3000}  # CI's deposition kept: merged over config.yaml
     (wd / "config/ci.yaml").write_text(yaml.safe_dump(cfg))
     res = _snakemake(wd, "--cores", "2", "results/measure/amorphous/batch0000.h5", "--configfile", "config/ci.yaml")
     out = res.stdout + res.stderr

@@ -123,6 +123,16 @@ def test_crosscheck_runs_on_the_ci_config(tmp_path):
         assert all(g.attrs["engine"] == "lammps" for g in f["realizations"].values())
 
 
+@pytest.mark.parametrize("target, extra", [("all", ()), ("hard_particles", ()),
+                                           ("crosscheck", ("--configfile", "config/crosscheck.yaml"))])
+def test_the_shipped_configs_pass_the_config_check(tmp_path, target, extra):
+    """The paper config (which feeds the gas) and the crosscheck config (whose LAMMPS ensemble
+    needs the fall, merged over the paper's engine keys) plan their jobs without a config error."""
+    res = _snakemake(_copy_workflow(tmp_path), "-n", target, *extra, timeout=300)
+    assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
+    assert "pack" in res.stdout
+
+
 def test_the_workflow_is_lint_clean(tmp_path):
     res = _snakemake(_copy_workflow(tmp_path), "--lint", timeout=300)
     assert "Congratulations, your workflow is in a good condition" in res.stdout + res.stderr, res.stdout[-3000:]

@@ -53,7 +53,10 @@ Design
   once it is ``feed_height`` above the top of the grains at rest on the deposit (or is struck):
   the impact speed stays ``~ sqrt(feed_speed^2 + 2 g feed_height)`` while ``gas_spacing`` sets the
   flux, so the dilute limit is a limit of vanishing flux at fixed impacts.  It costs a deposit
-  time ``H_gas / feed_speed``.
+  time ``H_gas / feed_speed``.  The contact statistics of the feed converge at ``gas_spacing``
+  3.0 (the same against 4.0, the bottom layer's included), those of the fall do not at the bottom
+  (README, Preparation): the workflow's paper config uses the feed.  The grains the feed carries
+  cost little: their pairs with each other are left out of the Verlet list.
 * Verlet list: a pair is listed within ``r_i + r_j`` plus the reaches of the two particles, and
   the list is rebuilt once any particle has moved further than its reach: half of ``skin``, or
   half of ``fast_skin`` for a particle moving faster than a free fall through one diameter at the
@@ -141,7 +144,8 @@ class PackingParams:
     far the gas falls between rebuilds and changes no force (:func:`granstat.kernels.build_neighbors`)."""
     gas_spacing: float = 3.0
     """Mean spacing of the initial gas (the lattice spacing of the ``lattice`` gas), in units of
-    ``2 r_max``: 3.0 is the dilute limit of the bulk contact statistics (README, Preparation)."""
+    ``2 r_max``: with the ``feed`` deposition 3.0 is the dilute limit of the contact statistics
+    (README, Preparation)."""
     gas: str = "random"
     """Positions of the initial gas: ``"lattice"`` (a jittered square lattice of spacing
     ``gas_spacing * 2 r_max``) or ``"random"`` (uniform, non-overlapping, in the same box at the
@@ -153,7 +157,8 @@ class PackingParams:
     """How the gas reaches the floor: ``"fall"``, all of it falls from rest at once (the deposit
     is hit at up to ``sqrt(2 g H_gas)``); ``"feed"``, the gas is carried down rigidly at
     ``feed_speed`` and each grain falls freely from ``feed_height`` above the deposit (module
-    docstring, Preparation)."""
+    docstring, Preparation).  The workflow's paper config uses ``feed``, whose dilute limit is
+    shown converged; ``fall`` stays the default here because LAMMPS can run it too."""
     feed_speed: float = 5.0
     """``feed``: speed at which the gas is carried down (sets the flux, ``feed_speed`` times the gas density)."""
     feed_height: float = 2.0
