@@ -55,7 +55,7 @@ ensembles:
 hard_particles: {amorphous: amorphous_hard, crystalline: crystalline_hard}   # soft (the paper roles) vs hard
 
 engine:                      # overrides of granstat.engine.PackingParams (config/README.md)
-  deposition: feed           # the converged preparation (README, Preparation): the dilute gas (spacing 3.0)
+  deposition: feed           # the preparation with a dilute limit (README, Preparation): the dilute gas (3.0)
                              # fed onto the deposit at bounded impacts; `fall` = the gas falling all at once
 
 analysis:

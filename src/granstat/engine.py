@@ -53,8 +53,9 @@ Design
   once it is ``feed_height`` above the top of the grains at rest on the deposit (or is struck):
   the impact speed stays ``~ sqrt(feed_speed^2 + 2 g feed_height)`` while ``gas_spacing`` sets the
   flux, so the dilute limit is a limit of vanishing flux at fixed impacts.  It costs a deposit
-  time ``H_gas / feed_speed``.  The contact statistics of the feed converge at ``gas_spacing``
-  3.0 (the same against 4.0, the bottom layer's included), those of the fall do not at the bottom
+  time ``H_gas / feed_speed``.  The contact statistics of the feed are close to their dilute
+  limit at ``gas_spacing`` 3.0 (against 4.0 the crystal and the bottom layer hold; a few bulk
+  numbers still move at the paper's precision), those of the fall have none at the bottom
   (README, Preparation): the workflow's paper config uses the feed.  The grains the feed carries
   cost little: their pairs with each other are left out of the Verlet list.
 * Verlet list: a pair is listed within ``r_i + r_j`` plus the reaches of the two particles, and
@@ -157,8 +158,8 @@ class PackingParams:
     """How the gas reaches the floor: ``"fall"``, all of it falls from rest at once (the deposit
     is hit at up to ``sqrt(2 g H_gas)``); ``"feed"``, the gas is carried down rigidly at
     ``feed_speed`` and each grain falls freely from ``feed_height`` above the deposit (module
-    docstring, Preparation).  The workflow's paper config uses ``feed``, whose dilute limit is
-    shown converged; ``fall`` stays the default here because LAMMPS can run it too."""
+    docstring, Preparation).  The workflow's paper config uses ``feed``, which has a dilute limit
+    (the fall has none at the bottom); ``fall`` stays the default here because LAMMPS can run it too."""
     feed_speed: float = 5.0
     """``feed``: speed at which the gas is carried down (sets the flux, ``feed_speed`` times the gas density)."""
     feed_height: float = 2.0

@@ -57,7 +57,7 @@ properties:
       skin: {type: number, exclusiveMinimum: 0, description: "Verlet-list skin, d (optional; default 0.3)"}
       fast_skin: {type: number, exclusiveMinimum: 0, description: "Verlet-list skin of a pair of grains moving faster than a free fall through one diameter, d; >= skin (optional; default 2.0)"}
       gas_spacing: {type: number, minimum: 1, description: "mean spacing of the initial gas in units of 2 r_max (optional; default 3.0)"}
-      deposition: {enum: [fall, feed], description: "the gas falls from rest all at once, or is carried down at feed_speed and released feed_height above the deposit (optional; default fall; the paper config sets feed, its converged preparation)"}
+      deposition: {enum: [fall, feed], description: "the gas falls from rest all at once, or is carried down at feed_speed and released feed_height above the deposit (optional; default fall; the paper config sets feed, which has a dilute limit)"}
       feed_speed: {type: number, exclusiveMinimum: 0, description: "feed deposition: speed at which the gas is carried down, d / sqrt(d/g) (optional; default 5)"}
       feed_height: {type: number, minimum: 0, description: "feed deposition: release height above the top of the deposit, d (optional; default 2)"}
       gas: {enum: [lattice, random], description: "positions of the initial gas: a jittered square lattice, or uniform and non-overlapping in the same box (optional; default random)"}
