@@ -145,8 +145,8 @@ class PackingParams:
     far the gas falls between rebuilds and changes no force (:func:`granstat.kernels.build_neighbors`)."""
     gas_spacing: float = 3.0
     """Mean spacing of the initial gas (the lattice spacing of the ``lattice`` gas), in units of
-    ``2 r_max``: with the ``feed`` deposition 3.0 is the dilute limit of the contact statistics
-    (README, Preparation)."""
+    ``2 r_max``: with the ``feed`` deposition 3.0 is close to the dilute limit of the contact
+    statistics (README, Preparation)."""
     gas: str = "random"
     """Positions of the initial gas: ``"lattice"`` (a jittered square lattice of spacing
     ``gas_spacing * 2 r_max``) or ``"random"`` (uniform, non-overlapping, in the same box at the

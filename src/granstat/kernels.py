@@ -305,7 +305,7 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
     for i in range(n):
         if not (carried[i] and z[i] > carried_above) and z[i] > z_open:
             z_open = z[i]
-    beyond = r_max + fast_reach if fast_reach > slow_reach else r_max + slow_reach
+    beyond = r_max + fast_reach  # the longest reach (fast_reach >= slow_reach)
     cap = nb.j.shape[0]
     k = 0
     for i in range(n):
@@ -604,7 +604,8 @@ def run(g, nb, s, state, feed):
                     dt = _adaptive_step(g, nb, s)
                     fresh_list = False
             # --- velocity Verlet: half kick, drift ---
-            need = False
+            need = released_rigid  # the list must not miss a struck grain's carried partners
+            released_rigid = False
             # a carried grain has zero force (set below) and the feed's velocity: this moves it
             # rigidly down at feed_speed
             for i in range(n):
@@ -622,9 +623,6 @@ def run(g, nb, s, state, feed):
                         _release(i, g, feed, s, st)
                         if _was_rigid(z[i], carried_above, s):
                             need = True
-            if released_rigid:
-                need = True
-                released_rigid = False
             if need:
                 bad = _blew_up(g, s.z_ceiling)
                 if bad >= 0:
