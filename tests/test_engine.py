@@ -80,6 +80,33 @@ def test_undamped_collision_conserves_energy_and_error_scales_as_dt_squared():
     assert v1[0, 0] < 0 < v1[1, 0]
 
 
+def _restitution(r_a: float, r_b: float, v: float, steps_per_collision: float) -> float:
+    """Restitution coefficient of a damped head-on collision at relative speed ``v`` (gravity acts
+    on both grains alike), at the MD step of ``steps_per_collision``."""
+    params = PackingParams(n=2, width=20.0, steps_per_collision=steps_per_collision)
+    r = np.array([r_a, r_b])
+    m = units.mass_of_radius(r)
+    dt = params.collision_step(v)  # the engine's step at this impact: two r_min grains at v
+    t_c = units.hertz_collision_time(float(m[0] * m[1] / m.sum()), r_a * r_b / (r_a + r_b), params.e_star, v)
+    gap = 2e-3
+    pos = np.array([[5.0, 100.0], [5.0 + r_a + r_b + gap, 100.0]])
+    vel = np.array([[m[1] * v / m.sum(), 0.0], [-m[0] * v / m.sum(), 0.0]])  # centre of mass at rest
+    _, v_out = simulate(pos, vel, r, params, int(np.ceil((gap / v + 3.0 * t_c) / dt)), dt=dt)
+    return float((v_out[1, 0] - v_out[0, 0]) / v)
+
+
+@pytest.mark.parametrize("r_a, r_b, v", [(0.4, 0.4, 5.4), (0.6, 0.6, 1.0), (0.4, 0.6, 20.0)])
+def test_a_collision_at_the_default_step_restitutes_within_5_percent_of_its_converged_value(r_a, r_b, v):
+    """The default ``steps_per_collision`` resolves a damped Hertz collision: its restitution
+    coefficient lies within 5 % of the ``dt -> 0`` limit, which a step 40x finer gives to 0.5 %."""
+    converged = _restitution(r_a, r_b, v, 520.0)
+    assert abs(_restitution(r_a, r_b, v, 2080.0) / converged - 1) < 5e-3
+    assert 0.1 < converged < 0.5  # damping_ratio 0.2: a strongly inelastic collision
+    assert abs(_restitution(r_a, r_b, v, PackingParams().steps_per_collision) / converged - 1) < 0.05
+    if r_a == r_b == PackingParams().r_min:  # the pair that sets the step: a coarse one fails it
+        assert abs(_restitution(r_a, r_b, v, 4.0) / converged - 1) > 0.05
+
+
 def test_pair_across_the_periodic_boundary_feels_the_same_force():
     params = PackingParams(n=2, width=8.0)
     r = np.array([0.5, 0.42])
@@ -198,11 +225,12 @@ def test_floor_damping_stops_a_sliding_grain_and_leaves_its_rest_state_alone():
 
 def test_the_adaptive_step_resolves_the_fastest_impact_and_saves_steps():
     """The adaptive MD step follows the fastest relative speed in the Verlet list: a packing
-    takes fewer steps than at the fixed worst-case step and is as static."""
+    takes fewer MD steps than at the fixed worst-case step and is as static (FIRE, which does
+    not use the MD step, is left out of the count)."""
     fixed = PackingParams(n=150, width=8.0, gas_spacing=2.0, adaptive_dt=False)
     adaptive = PackingParams(n=150, width=8.0, gas_spacing=2.0, adaptive_dt=True)
     a, b = make_packing(fixed, 5), make_packing(adaptive, 5)
-    assert b.attrs["steps"] < a.attrs["steps"]
+    assert b.attrs["steps"] - b.attrs["fire_steps"] < a.attrs["steps"] - a.attrs["fire_steps"]
     assert net_force_residual(b).max() < adaptive.force_tol
     assert adaptive.dt < adaptive.dt_cap  # the fixed step is the worst case; the cap bounds both
     # the step at unit impact speed is the collision time over steps_per_collision
@@ -284,7 +312,8 @@ def test_the_fast_skin_changes_no_force_only_the_rebuilds():
         params = PackingParams(n=300, width=12.0, fast_skin=fast_skin)
         pos, vel, radius = initial_gas(params, np.random.default_rng(3))
         g = _grains(pos, vel, radius, params)
-        settings = kernel_settings(params, dt=params.dt, max_steps=6000, static_criterion=False)
+        # 5.5 time units: the gas reaches the floor
+        settings = kernel_settings(params, dt=params.dt, max_steps=int(5.5 / params.dt), static_criterion=False)
         state = kernels.new_state(params.dt, 0.0)
         assert _run(g, settings, state, 16 * params.n) == kernels.Status.STEP_CAP
         ends[fast_skin] = (np.column_stack([g.x % params.width, g.z]), int(state[0]["rebuilds"]))

@@ -30,7 +30,7 @@ Design
   the small-oscillation frequency of that contact.  The total normal force is
   clipped at zero (never attractive).  The damping uses the half-step
   velocities of velocity Verlet.
-* Time step: ``dt = t_c / steps_per_collision`` where ``t_c`` is the Hertz
+* Time step: ``dt = t_c / steps_per_collision`` (13) where ``t_c`` is the Hertz
   collision time (:func:`granstat.units.hertz_collision_time`) of two
   ``r_min`` grains meeting at the impact speed ``v``, capped at 1/20 of the
   oscillation period of the stiffest *static* contact, two ``r_min`` grains at
@@ -132,8 +132,14 @@ class PackingParams:
     ``-k_n delta^{1/2} (floor_damping A) v_x`` (zero at rest, so it changes no static state; it
     removes the zero mode of a grain sliding on the frictionless floor, which can keep ``md``
     from ever reaching ``ke_tol``).  Acts in MD only, like the normal damping."""
-    steps_per_collision: float = 20.0
-    """Time steps per Hertz collision time of the stiffest impact."""
+    steps_per_collision: float = 13.0
+    """Time steps per Hertz collision time of the stiffest impact.  The integration error of a
+    collision is that of its restitution coefficient (the damping acts on half-step velocities and
+    the contact opens and closes between steps): at 13 the restitution of every pair of radii at
+    impact speeds 0.3--37 lies within 5 % of its ``dt -> 0`` limit (within 3.5 % at 20), far
+    below what would move the contact statistics (``damping_ratio`` 0.05 to 0.6 does not).  At the
+    feed's impacts 13 brings the step to the static cap :attr:`dt_cap`; fewer steps per collision
+    would gain nothing there."""
     adaptive_dt: bool = True
     """MD step from the fastest impact the Verlet list allows at each step (see the module
     docstring); ``False``: the fixed step ``dt`` of the worst-case impact of the whole fall."""

@@ -395,17 +395,17 @@ def _forces(x, z, vx, vz, r, m, kn_wall, start, pj, shift, sum_radii, kn, a_damp
             s = sum_radii[k]
             if d2 < s * s:
                 d = math.sqrt(d2)
+                inv_d = 1.0 / d  # one division: n = (dx, dz) / d
                 delta = s - d
-                nx = dx / d
-                nz = dz / d
                 # rate of overlap growth: d(delta)/dt = -(v_j - v_i) . n
-                vn = (vx[j] - vxi) * nx + (vz[j] - vzi) * nz
+                vn = ((vx[j] - vxi) * dx + (vz[j] - vzi) * dz) * inv_d
                 fn = kn[k] * math.sqrt(delta) * (delta - a_damp * vn)
                 if fn > 0.0:
-                    fxi -= fn * nx
-                    fzi -= fn * nz
-                    fx[j] += fn * nx
-                    fz[j] += fn * nz
+                    f = fn * inv_d  # F_n n = f (dx, dz)
+                    fxi -= f * dx
+                    fzi -= f * dz
+                    fx[j] += f * dx
+                    fz[j] += f * dz
         delta = r[i] - zi
         if delta > 0.0:
             fn = kn_wall[i] * math.sqrt(delta) * (delta - a_damp * vzi)
@@ -470,7 +470,7 @@ Verlet list, from the pairs that can meet before the next recomputation even at 
 relative speed: closer than ``2 IMPACT_EVERY dt_md |v_j - v_i|``.  In between, relative speeds
 change by ``g dt`` per step, or by a collision, which at most doubles the speed of a grain and so
 shortens the collision time by ``2^{-1/5}``: the ``steps_per_collision`` steps per collision
-become at least 17."""
+(13) become at least 11."""
 
 
 @numba.njit(cache=True, error_model="numpy")
