@@ -367,7 +367,7 @@ def test_pairs_of_carried_grains_high_above_the_release_level_are_left_out_of_th
     params = PackingParams(n=300, width=12.0, gas_spacing=1.3)
     pos, vel, radius = initial_gas(params, np.random.default_rng(4))
     carried = pos[:, 1] > 10.0
-    lists, active = {}, {}
+    lists = {}
     for above, mask in ((np.inf, np.zeros(params.n, np.bool_)), (20.0, carried)):
         g = _grains(pos, vel * 10.0, radius, params)
         nb = kernels.verlet_buffers(params.n, 100 * params.n)
@@ -375,18 +375,10 @@ def test_pairs_of_carried_grains_high_above_the_release_level_are_left_out_of_th
                                     np.empty(params.n), np.empty(params.n), mask, above)
         lists[above] = [(i, j) for i in range(params.n) for j in nb.j[nb.start[i]:nb.start[i + 1]]]
         assert len(lists[above]) == k
-        active[above] = nb.active[:nb.n_active[0]].copy()
     rigid = carried & (pos[:, 1] > 20.0)
     kept = [(i, j) for i, j in lists[np.inf] if not (rigid[i] and rigid[j])]
     assert lists[20.0] == kept
     assert len(kept) < len(lists[np.inf]) - 50
-    # the forces visit the active grains: every one in the plain list; with the feed, all but
-    # rigid grains whose every partner in the plain list is rigid too
-    np.testing.assert_array_equal(active[np.inf], np.arange(params.n))
-    inactive = np.setdiff1d(np.arange(params.n), active[20.0])
-    assert np.all(np.diff(active[20.0]) > 0) and len(inactive) > 50 and rigid[inactive].all()
-    assert all(rigid[j] for i, j in lists[np.inf] if i in inactive) and not any(
-        i in inactive or j in inactive for i, j in kept)
 
 
 def test_leaving_the_rigid_feed_out_of_the_verlet_list_changes_no_force():

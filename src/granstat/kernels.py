@@ -99,13 +99,6 @@ class VerletList(NamedTuple):
     """Per particle (length N): the displacement since the last build beyond which the list must
     be rebuilt.  A pair is listed if closer than ``r_i + r_j + reach_i + reach_j``, so a pair that
     is not listed cannot touch before one of the two has moved further than its reach."""
-    active: np.ndarray
-    """The particles that can feel a contact before the next rebuild, ascending (the first
-    ``n_active[0]`` entries): all but the grains the :class:`Feed` carries rigidly too far above
-    every other grain to have a partner (:func:`build_neighbors`).  The loops over forces visit
-    only these; the others feel no force, as carried grains do."""
-    n_active: np.ndarray
-    """Length 1: how many entries of ``active`` are set."""
 
 
 
@@ -210,26 +203,7 @@ def new_state(dt: float, alpha: float) -> np.ndarray:
 def verlet_buffers(n: int, capacity: int) -> VerletList:
     """Empty Verlet-list buffers for ``n`` particles and at most ``capacity`` pairs."""
     return VerletList(np.zeros(n + 1, np.int64), np.zeros(capacity, np.int64), np.zeros(capacity),
-                      np.zeros(capacity), np.zeros(capacity), np.zeros(n), np.zeros(n, np.int64),
-                      np.zeros(1, np.int64))
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def _list_pair(nb, k, cap, i, j, shift, x, z, r, reach, e_star):
-    """Lists the pair ``(i, j)`` (image ``shift``) at position ``k`` if it is closer than the sum
-    of the radii and reaches; returns the next free position, or -1 if the buffers are full."""
-    dx = x[j] + shift - x[i]
-    dz = z[j] - z[i]
-    rc = r[i] + r[j] + (reach[i] + reach[j])
-    if dx * dx + dz * dz < rc * rc:
-        if k >= cap:
-            return -1
-        nb.j[k] = j
-        nb.shift[k] = shift
-        nb.sum_radii[k] = r[i] + r[j]
-        nb.kn[k] = hertz_prefactor(e_star, reduced_radius(r[i], r[j]))
-        k += 1
-    return k
+                      np.zeros(capacity), np.zeros(capacity), np.zeros(n))
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -254,9 +228,8 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
 
     A pair of two grains of the :class:`Feed` (``carried``) that are both above ``carried_above``
     is not listed: the feed moves them rigidly, so they cannot touch while both are carried (the
-    stepping loop rebuilds the list before either can be released, :func:`run`); a carried grain
-    too far above every grain that is not so carried to have any partner is not even scanned, and
-    is left out of ``active``.  Pass no carried grain for a plain list (every particle active).
+    stepping loop rebuilds the list before either can be released, :func:`run`).  Pass no carried
+    grain for a plain list.
     """
     x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius
     reach = nb.reach
@@ -335,104 +308,104 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
     beyond = r_max + fast_reach  # the longest reach (fast_reach >= slow_reach)
     cap = nb.j.shape[0]
     k = 0
-    n_active = 0
     for i in range(n):
         nb.start[i] = k
+        xi = x[i]
         zi = z[i]
+        ri = r[i]
         fast_i = reach[i] > slow_reach
         rigid_i = carried[i] and zi > carried_above
-        if rigid_i and zi - z_open > r[i] + reach[i] + beyond:
-            continue  # no partner: not active
-        nb.active[n_active] = i
-        n_active += 1
-        if fast_i:
-            # the rows of (2 k_fast + 1) cells: the members of consecutive cells of a row lie
-            # contiguously, so a row is scanned as at most three runs (the cells wrapped to the
-            # left, the middle ones, those wrapped to the right), in the order of the cells
-            lo = cx[i] - k_fast
-            hi = cx[i] + k_fast
-            for dzc in range(-k_fast, k_fast + 1):
-                jz = cz[i] + dzc
-                if jz < 0 or jz >= ncz:
-                    continue
-                row = jz * ncx
-                for part in range(3):
-                    if part == 0:
-                        if lo >= 0:
-                            continue
-                        c0, c1, shift = row + lo + ncx, row + ncx - 1, -width
-                    elif part == 1:
-                        c0, c1, shift = row + max(lo, 0), row + min(hi, ncx - 1), 0.0
-                    else:
-                        if hi < ncx:
-                            continue
-                        c0, c1, shift = row, row + hi - ncx, width
-                    for a in range(cell_start[c0], cell_start[c1 + 1]):
-                        j = members[a]
-                        # every slow partner, and the fast ones j > i
-                        if j == i or (j < i and reach[j] > slow_reach):
-                            continue
-                        if rigid_i and carried[j] and z[j] > carried_above:
-                            continue  # moved together by the feed
-                        k = _list_pair(nb, k, cap, i, j, shift, x, z, r, reach, e_star)
-                        if k < 0:
-                            return -1
+        if rigid_i and zi - z_open > ri + reach[i] + beyond:
             continue
-        for dzc in range(-1, 2):
+        span = k_fast if fast_i else 1
+        for dzc in range(-span, span + 1):
             jz = cz[i] + dzc
             if jz < 0 or jz >= ncz:
                 continue
-            for dxc in range(-1, 2):
-                jx = cx[i] + dxc
-                shift = 0.0
-                if jx < 0:
-                    jx += ncx
-                    shift = -width
-                elif jx >= ncx:
-                    jx -= ncx
-                    shift = width
-                c = jz * ncx + jx
-                for a in range(cell_start[c], cell_start[c + 1]):
+            # a slow particle scans cell by cell (each stops at its first j <= i); a fast one scans
+            # the row as runs of contiguous members: the cells wrapped to the left, those within
+            # the box, those wrapped to the right (the same order as cell by cell)
+            runs = 3 if fast_i else 2 * span + 1
+            for run in range(runs):
+                if fast_i:
+                    lo = cx[i] - span
+                    hi = cx[i] + span
+                    if run == 0:
+                        if lo >= 0:
+                            continue
+                        c0 = jz * ncx + lo + ncx
+                        c1 = jz * ncx + ncx - 1
+                        shift = -width
+                    elif run == 1:
+                        c0 = jz * ncx + max(lo, 0)
+                        c1 = jz * ncx + min(hi, ncx - 1)
+                        shift = 0.0
+                    else:
+                        if hi < ncx:
+                            continue
+                        c0 = jz * ncx
+                        c1 = jz * ncx + hi - ncx
+                        shift = width
+                else:
+                    jx = cx[i] + run - span
+                    shift = 0.0
+                    if jx < 0:
+                        jx += ncx
+                        shift = -width
+                    elif jx >= ncx:
+                        jx -= ncx
+                        shift = width
+                    c0 = jz * ncx + jx
+                    c1 = c0
+                for a in range(cell_start[c0], cell_start[c1 + 1]):
                     j = members[a]
-                    if j <= i:
-                        break
-                    if n_fast > 0 and reach[j] > slow_reach:
-                        continue  # listed under the fast j
+                    if fast_i:
+                        # every slow partner, and the fast ones j > i
+                        if j == i or (j < i and reach[j] > slow_reach):
+                            continue
+                    else:
+                        if j <= i:
+                            break
+                        if n_fast > 0 and reach[j] > slow_reach:
+                            continue  # listed under the fast j
                     if rigid_i and carried[j] and z[j] > carried_above:
                         continue  # moved together by the feed
-                    k = _list_pair(nb, k, cap, i, j, shift, x, z, r, reach, e_star)
-                    if k < 0:
-                        return -1
+                    dx = x[j] + shift - xi
+                    dz = z[j] - zi
+                    rc = ri + r[j] + (reach[i] + reach[j])
+                    if dx * dx + dz * dz < rc * rc:
+                        if k >= cap:
+                            return -1
+                        nb.j[k] = j
+                        nb.shift[k] = shift
+                        nb.sum_radii[k] = ri + r[j]
+                        nb.kn[k] = hertz_prefactor(e_star, reduced_radius(ri, r[j]))
+                        k += 1
     nb.start[n] = k
-    nb.n_active[0] = n_active
     return k
 
 
 @numba.njit(cache=True, error_model="numpy")
 def forces(g, nb, a_damp, a_floor, fx, fz):
-    """Total force (contacts, wall, gravity) on every active particle (:class:`VerletList`), into
-    ``fx, fz``; zero on the others.
+    """Total force (contacts, wall, gravity) on every particle, into ``fx, fz``.
 
     With ``a_damp = a_floor = 0`` this is the elastic force plus gravity, the
     quantity whose balance defines a static packing; ``a_floor`` is the time
     constant of the floor's tangential damping ``-k_n delta^{1/2} a_floor v_x``.
     """
     _forces(g.x, g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.j, nb.shift, nb.sum_radii, nb.kn,
-            nb.active, nb.n_active[0], a_damp, a_floor, fx, fz)
+            a_damp, a_floor, fx, fz)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _forces(x, z, vx, vz, r, m, kn_wall, start, pj, shift, sum_radii, kn, active, n_active, a_damp, a_floor,
-            fx, fz):
+def _forces(x, z, vx, vz, r, m, kn_wall, start, pj, shift, sum_radii, kn, a_damp, a_floor, fx, fz):
     """:func:`forces` on the bare arrays: the pair loop, written once, with the summation order
-    of the Verlet list (which fixes the trajectory bit for bit).  A particle that is not active
-    gets no force, not even gravity."""
+    of the Verlet list (which fixes the trajectory bit for bit)."""
     n = x.shape[0]
     for i in range(n):
         fx[i] = 0.0
         fz[i] = 0.0
-    for a in range(n_active):
-        i = active[a]
+    for i in range(n):
         xi = x[i]
         zi = z[i]
         vxi = vx[i]
@@ -478,8 +451,7 @@ def fastest_impact_squared(g, nb, horizon):
     x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius
     h2 = horizon * horizon
     v2_max = 0.0
-    for a in range(nb.n_active[0]):  # an inactive grain has no partner and is far above the floor
-        i = nb.active[a]
+    for i in range(x.shape[0]):
         xi = x[i]
         zi = z[i]
         vxi = vx[i]
@@ -503,8 +475,7 @@ def fastest_impact_squared(g, nb, horizon):
 
 @numba.njit(cache=True, error_model="numpy")
 def static_measures(g, nb, fx_el, fz_el):
-    """(kinetic energy per particle, max_i |F_el,i + m_i g| / (m_i g)); a particle that is not
-    active (:class:`VerletList`) has no contact, so its residual is its weight's, 1."""
+    """(kinetic energy per particle, max_i |F_el,i + m_i g| / (m_i g))."""
     n = g.x.shape[0]
     forces(g, nb, 0.0, 0.0, fx_el, fz_el)
     m, vx, vz = g.mass, g.vx, g.vz
@@ -515,8 +486,6 @@ def static_measures(g, nb, fx_el, fz_el):
         ri = math.sqrt(fx_el[i] * fx_el[i] + fz_el[i] * fz_el[i]) / m[i]
         if ri > res:
             res = ri
-    if nb.n_active[0] < n and _GRAVITY > res:
-        res = _GRAVITY
     return ke / n, res
 
 
@@ -664,7 +633,6 @@ def run(g, nb, s, state, feed):
             released_rigid = False
             # a carried grain has zero force (set below) and the feed's velocity: this moves it
             # rigidly down at feed_speed
-            feeding = st.carried > 0
             for i in range(n):
                 vx[i] += 0.5 * dt * fx[i] * inv_m[i]
                 vz[i] += 0.5 * dt * fz[i] * inv_m[i]
@@ -674,10 +642,12 @@ def run(g, nb, s, state, feed):
                 ddz = z[i] - z_ref[i]
                 if ddx * ddx + ddz * ddz > reach2[i]:
                     need = True
-                if feeding and carried[i] and z[i] < st.release_level:
-                    _release(i, g, feed, s, st)
-                    if _was_rigid(z[i], carried_above, s):
-                        need = True
+            if st.carried > 0:
+                for i in range(n):
+                    if carried[i] and z[i] < st.release_level:
+                        _release(i, g, feed, s, st)
+                        if _was_rigid(z[i], carried_above, s):
+                            need = True
             if need:
                 bad = _blew_up(g, s.z_ceiling)
                 if bad >= 0:
@@ -697,10 +667,8 @@ def run(g, nb, s, state, feed):
         md = st.phase == _PHASE_MD
         forces(g, nb, s.damping_time if md else 0.0, s.floor_damping_time if md else 0.0, fx, fz)
         if st.carried > 0:
-            # an inactive grain is carried and has no force (no kick): only the active ones
             level = st.release_level - s.feed_height
-            for a in range(nb.n_active[0]):
-                i = nb.active[a]
+            for i in range(n):
                 touched = fx[i] != 0.0 or fz[i] != -m[i] * _GRAVITY
                 if carried[i]:
                     if not touched:
