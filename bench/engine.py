@@ -7,7 +7,7 @@ Prints, on one thread:
     static packing of that deposition, 20000 steps: where contacts dominate), for granstat and --
     where `lmp` (Debian package `lammps`) is installed -- for LAMMPS on the same state with the
     same force law, floor, time step and skin (granstat.lammps.deck_header), both measured in this
-    run, and their ratio;
+    run (three runs each, interleaved; medians), and their ratio;
   * for each protocol, with the workflow's preparation, the median over SEEDS seeds of the steps
     per static packing, split into the deposit (until nothing is carried by the feed and no
     particle falls faster than sqrt(2 g d)), the settling (MD after it) and FIRE, and of the wall
@@ -45,6 +45,8 @@ preparation (a lattice gas at spacing 1.25), timed with LAMMPS' start-up include
 YARDSTICK = dict(gas="lattice", gas_spacing=1.25, adaptive_dt=False, deposition="fall")
 
 THROUGHPUT_STEPS = 20000
+REPEATS = 3
+"""Runs of each throughput measurement (each engine, interleaved; the median is reported)."""
 
 
 def paper_params(overrides: dict) -> PackingParams:
@@ -152,11 +154,18 @@ def main() -> None:
     else:
         print("LAMMPS not installed (apt-get install lammps): no yardstick")
     for name, state in states(fall).items():
-        ours = granstat_throughput(fall, state)
-        line = f"{name}: granstat {ours:.3g} particle-steps/s (1 thread, fixed dt)"
+        # REPEATS runs of each engine, interleaved, and the median of each: the VM's speed drifts
+        # within a minute by more than the difference between two runs of one engine
+        ours, theirs = [], []
+        for _ in range(REPEATS):
+            ours.append(granstat_throughput(fall, state))
+            if lmp:
+                theirs.append(lammps_throughput(lmp, fall, state))
+        line = f"{name}: granstat {np.median(ours):.3g} particle-steps/s (1 thread, fixed dt, median of {REPEATS})"
         if lmp:
-            theirs = lammps_throughput(lmp, fall, state)
-            line += f"; LAMMPS {theirs:.3g}; granstat / LAMMPS = {ours / theirs:.2f}"
+            ratios = np.array(ours) / np.array(theirs)
+            line += (f"; LAMMPS {np.median(theirs):.3g}; granstat / LAMMPS = {np.median(ours) / np.median(theirs):.2f} "
+                     f"(the {REPEATS} interleaved pairs: {', '.join(f'{x:.2f}' for x in ratios)})")
         print(line, flush=True)
     for protocol, n in (("fire", seeds), ("md", md_seeds)):
         if n == 0:
