@@ -318,36 +318,31 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
         if rigid_i and zi - z_open > ri + reach[i] + beyond:
             continue
         span = k_fast if fast_i else 1
+        # a slow particle scans cell by cell (each stops at its first j <= i); a fast one scans
+        # each row as runs of contiguous members: the cells wrapped to the left, those within the
+        # box, those wrapped to the right (the same order as cell by cell)
+        runs = 3 if fast_i else 2 * span + 1
+        lo = cx[i] - span
+        hi = cx[i] + span
         for dzc in range(-span, span + 1):
             jz = cz[i] + dzc
             if jz < 0 or jz >= ncz:
                 continue
-            # a slow particle scans cell by cell (each stops at its first j <= i); a fast one scans
-            # the row as runs of contiguous members: the cells wrapped to the left, those within
-            # the box, those wrapped to the right (the same order as cell by cell)
-            runs = 3 if fast_i else 2 * span + 1
+            row = jz * ncx
             for run in range(runs):
                 if fast_i:
-                    lo = cx[i] - span
-                    hi = cx[i] + span
                     if run == 0:
                         if lo >= 0:
                             continue
-                        c0 = jz * ncx + lo + ncx
-                        c1 = jz * ncx + ncx - 1
-                        shift = -width
+                        c0, c1, shift = row + lo + ncx, row + ncx - 1, -width
                     elif run == 1:
-                        c0 = jz * ncx + max(lo, 0)
-                        c1 = jz * ncx + min(hi, ncx - 1)
-                        shift = 0.0
+                        c0, c1, shift = row + max(lo, 0), row + min(hi, ncx - 1), 0.0
                     else:
                         if hi < ncx:
                             continue
-                        c0 = jz * ncx
-                        c1 = jz * ncx + hi - ncx
-                        shift = width
+                        c0, c1, shift = row, row + hi - ncx, width
                 else:
-                    jx = cx[i] + run - span
+                    jx = lo + run
                     shift = 0.0
                     if jx < 0:
                         jx += ncx
@@ -355,7 +350,7 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
                     elif jx >= ncx:
                         jx -= ncx
                         shift = width
-                    c0 = jz * ncx + jx
+                    c0 = row + jx
                     c1 = c0
                 for a in range(cell_start[c0], cell_start[c1 + 1]):
                     j = members[a]
