@@ -1,6 +1,8 @@
 """Physics of the packing engine (Sec. II-A): Hertz law, conservation laws,
 periodicity, static force balance, determinism, parameter validation."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -95,16 +97,56 @@ def _restitution(r_a: float, r_b: float, v: float, steps_per_collision: float) -
     return float((v_out[1, 0] - v_out[0, 0]) / v)
 
 
-@pytest.mark.parametrize("r_a, r_b, v", [(0.4, 0.4, 5.4), (0.6, 0.6, 1.0), (0.4, 0.6, 20.0)])
-def test_a_collision_at_the_default_step_restitutes_within_5_percent_of_its_converged_value(r_a, r_b, v):
+@pytest.mark.parametrize("r_a, r_b, v", [(0.4, 0.4, 5.4), (0.4, 0.4, 37.0), (0.6, 0.6, 1.0), (0.4, 0.6, 20.0)])
+def test_a_collision_at_the_default_step_restitutes_within_7_5_percent_of_its_converged_value(r_a, r_b, v):
     """The default ``steps_per_collision`` resolves a damped Hertz collision: its restitution
-    coefficient lies within 5 % of the ``dt -> 0`` limit, which a step 40x finer gives to 0.5 %."""
+    coefficient lies within 7.5 % of the ``dt -> 0`` limit, which a step 40x finer gives to 0.5 %."""
     converged = _restitution(r_a, r_b, v, 520.0)
     assert abs(_restitution(r_a, r_b, v, 2080.0) / converged - 1) < 5e-3
     assert 0.1 < converged < 0.5  # damping_ratio 0.2: a strongly inelastic collision
-    assert abs(_restitution(r_a, r_b, v, PackingParams().steps_per_collision) / converged - 1) < 0.05
+    assert abs(_restitution(r_a, r_b, v, PackingParams().steps_per_collision) / converged - 1) < 0.075
     if r_a == r_b == PackingParams().r_min:  # the pair that sets the step: a coarse one fails it
-        assert abs(_restitution(r_a, r_b, v, 4.0) / converged - 1) > 0.05
+        assert abs(_restitution(r_a, r_b, v, 5.0) / converged - 1) > 0.075
+
+
+def _loaded_oscillation(damping_ratio: float, steps_per_period: float, steps: tuple[int, ...],
+                        refine: int = 1) -> np.ndarray:
+    """A mean grain resting on the wall (the contact that defines ``damping_ratio``), released 30 %
+    deeper than its equilibrium overlap: its overlap less the equilibrium one, in units of that
+    initial excess, after each of ``steps`` MD steps of ``1 / steps_per_period`` of its
+    small-oscillation period, each step integrated as ``refine`` steps."""
+    params = PackingParams(n=1, width=20.0, damping_ratio=damping_ratio)
+    r = 0.5
+    m = float(units.mass_of_radius(r))
+    delta_eq = (m * units.GRAVITY / units.hertz_prefactor(params.e_star, r)) ** (2.0 / 3.0)
+    dt = units.hertz_period(m, r, params.e_star, delta_eq) / steps_per_period / refine
+    out = []
+    for k in steps:
+        pos, _ = simulate(np.array([[5.0, r - 1.3 * delta_eq]]), np.zeros((1, 2)), np.array([r]), params,
+                          k * refine, dt=dt)
+        out.append((r - pos[0, 1] - delta_eq) / (0.3 * delta_eq))
+    return np.array(out)
+
+
+def test_a_loaded_contact_oscillates_and_relaxes_at_the_step_cap_as_at_dt_to_zero():
+    """The MD step's cap, ``1 / steps_per_static_period`` of the stiffest static contact's period,
+    integrates the damped oscillation of a loaded contact: at that many steps per period its overlap
+    after half a period and a period lies within 3 % of the initial excess of its ``dt -> 0`` value
+    (80 times finer steps), both at the damping ratio of the reference contact (0.2) and at that of
+    the stiffest static contact (the damping is proportional to the stiffness, ``zeta ~ omega``:
+    ~0.8 at the paper's softness), which 6 steps per period cannot integrate."""
+    params = PackingParams()
+    omega_ref = math.sqrt(1.5 / params.deformation)
+    zeta_stiffest = params.damping_ratio * (2.0 * math.pi / params._stiffest_static_period()) / omega_ref
+    assert 0.5 < zeta_stiffest < 1.0
+    per_period = params.steps_per_static_period
+    steps = (int(per_period // 2), int(per_period))
+    for zeta in (params.damping_ratio, zeta_stiffest):
+        converged = _loaded_oscillation(zeta, per_period, steps, refine=80)
+        assert abs(converged[0]) > 0.1  # it is still moving
+        assert np.all(np.abs(_loaded_oscillation(zeta, per_period, steps) - converged) < 0.03)
+    coarse = _loaded_oscillation(zeta_stiffest, 6.0, (3, 6))
+    assert not np.all(np.abs(coarse - _loaded_oscillation(zeta_stiffest, 6.0, (3, 6), refine=80)) < 0.03)
 
 
 def test_pair_across_the_periodic_boundary_feels_the_same_force():
@@ -384,7 +426,7 @@ def test_pairs_of_carried_grains_high_above_the_release_level_are_left_out_of_th
 def test_leaving_the_rigid_feed_out_of_the_verlet_list_changes_no_force():
     """At a fixed step a fed deposit with the pairs of carried grains left out of the list
     follows the trajectory with every pair listed to
-    rounding, through hundreds of releases; a released grain missing a partner would show as a
+    rounding, through more than a hundred releases; a released grain missing a partner would show as a
     difference of the order of an overlap."""
     from granstat import kernels
     from granstat.engine import _grains, _run, initial_feed, initial_gas, kernel_settings
@@ -396,7 +438,7 @@ def test_leaving_the_rigid_feed_out_of_the_verlet_list_changes_no_force():
     for margin in (0.0, np.inf):
         feed, start = initial_feed(params, vel)
         g = _grains(pos, start, radius, params)
-        settings = kernel_settings(params, dt=params.dt, max_steps=1500,
+        settings = kernel_settings(params, dt=params.dt, max_steps=int(2.3 / params.dt),  # 2.3 time units
                                    static_criterion=False)._replace(feed_rigid_margin=margin)
         state = kernels.new_state(params.dt, 0.0)
         assert _run(g, settings, state, 16 * params.n, feed) == kernels.Status.STEP_CAP

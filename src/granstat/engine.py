@@ -30,12 +30,14 @@ Design
   the small-oscillation frequency of that contact.  The total normal force is
   clipped at zero (never attractive).  The damping uses the half-step
   velocities of velocity Verlet.
-* Time step: ``dt = t_c / steps_per_collision`` (13) where ``t_c`` is the Hertz
+* Time step: ``dt = t_c / steps_per_collision`` (8) where ``t_c`` is the Hertz
   collision time (:func:`granstat.units.hertz_collision_time`) of two
-  ``r_min`` grains meeting at the impact speed ``v``, capped at 1/20 of the
-  oscillation period of the stiffest *static* contact, two ``r_min`` grains at
-  the bottom carrying ``4 N <m> g / width`` (about 2-4 % overlap at the
-  paper's softness).  With ``adaptive_dt`` (the default) ``v`` is the fastest
+  ``r_min`` grains meeting at the impact speed ``v``, capped at
+  ``1 / steps_per_static_period`` (13) of the small-oscillation period of the stiffest
+  *static* contact, two ``r_min`` grains at the bottom carrying ``4 N <m> g / width``
+  (about 2-4 % overlap at the paper's softness).  A collision starts from zero overlap,
+  where the Hertz stiffness is singular, and needs more steps than the near-harmonic
+  oscillation of a loaded contact.  With ``adaptive_dt`` (the default) ``v`` is the fastest
   relative speed of a pair of the Verlet list that can meet before the step is
   next recomputed (every :data:`granstat.kernels.IMPACT_EVERY` steps and at every
   rebuild; a pair outside the list cannot touch before the next rebuild), and of
@@ -132,14 +134,19 @@ class PackingParams:
     ``-k_n delta^{1/2} (floor_damping A) v_x`` (zero at rest, so it changes no static state; it
     removes the zero mode of a grain sliding on the frictionless floor, which can keep ``md``
     from ever reaching ``ke_tol``).  Acts in MD only, like the normal damping."""
-    steps_per_collision: float = 13.0
+    steps_per_collision: float = 8.0
     """Time steps per Hertz collision time of the stiffest impact.  The integration error of a
     collision is that of its restitution coefficient (the damping acts on half-step velocities and
-    the contact opens and closes between steps): at 13 the restitution of every pair of radii at
-    impact speeds 0.3--37 lies within 5 % of its ``dt -> 0`` limit (within 3.5 % at 20), far
-    below what would move the contact statistics (``damping_ratio`` 0.05 to 0.6 does not).  At the
-    feed's impacts 13 brings the step to the static cap :attr:`dt_cap`; fewer steps per collision
-    would gain nothing there."""
+    the contact opens and closes between steps): at 8 the restitution of every pair of radii at
+    impact speeds 0.3--37 lies within 7.5 % of its ``dt -> 0`` limit (5 % at 13, 3.5 % at 20),
+    far below what would move the contact statistics (``damping_ratio`` 0.05 to 0.6, restitution
+    ~0.6 to ~0.1, does not).  Below ~6.5 a fast collision of two small grains gains energy."""
+    steps_per_static_period: float = 13.0
+    """Time steps per small-oscillation period of the stiffest static contact: the cap
+    :attr:`dt_cap` of the MD step.  A loaded contact oscillates almost harmonically, and velocity
+    Verlet integrates its damped oscillation at 13 steps per period (``omega dt = 0.48``, far
+    inside the stability limit) with its decay per period within a few per cent of the ``dt -> 0``
+    limit (tested)."""
     adaptive_dt: bool = True
     """MD step from the fastest impact the Verlet list allows at each step (see the module
     docstring); ``False``: the fixed step ``dt`` of the worst-case impact of the whole fall."""
@@ -222,7 +229,8 @@ class PackingParams:
         for key in ("damping_ratio", "gas_speed", "floor_damping", "feed_height"):
             if not getattr(self, key) >= 0:
                 bad(key, f"must be >= 0, got {getattr(self, key)!r}")
-        for key in ("ke_tol", "force_tol", "settle_ke", "steps_per_collision", "feed_speed"):
+        for key in ("ke_tol", "force_tol", "settle_ke", "steps_per_collision", "steps_per_static_period",
+                    "feed_speed"):
             if not getattr(self, key) > 0:
                 bad(key, f"must be > 0, got {getattr(self, key)!r}")
         for key in ("hold_checks", "check_every", "max_steps", "fire_n_min"):
@@ -266,8 +274,8 @@ class PackingParams:
 
     @property
     def dt_cap(self) -> float:
-        """Largest MD step: 1/20 of the stiffest static contact's period."""
-        return self._stiffest_static_period() / 20.0
+        """Largest MD step: the stiffest static contact's period over ``steps_per_static_period``."""
+        return self._stiffest_static_period() / self.steps_per_static_period
 
     @property
     def dt(self) -> float:

@@ -490,7 +490,7 @@ Verlet list, from the pairs that can meet before the next recomputation even at 
 relative speed: closer than ``2 IMPACT_EVERY dt_md |v_j - v_i|``.  In between, relative speeds
 change by ``g dt`` per step, or by a collision, which at most doubles the speed of a grain and so
 shortens the collision time by ``2^{-1/5}``: the ``steps_per_collision`` steps per collision
-(13) become at least 11."""
+(8) become at least 7."""
 
 
 @numba.njit(cache=True, error_model="numpy")

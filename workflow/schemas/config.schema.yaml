@@ -53,7 +53,8 @@ properties:
     additionalProperties: false
     properties:
       damping_ratio: {type: number, minimum: 0, description: "damping ratio of a mean particle's wall contact (optional; default 0.2)"}
-      steps_per_collision: {type: number, exclusiveMinimum: 0, description: "time steps per Hertz collision time of the stiffest impact (optional; default 13)"}
+      steps_per_collision: {type: number, exclusiveMinimum: 0, description: "time steps per Hertz collision time of the stiffest impact (optional; default 8)"}
+      steps_per_static_period: {type: number, exclusiveMinimum: 0, description: "cap of the MD step, in steps per small-oscillation period of the stiffest static contact (optional; default 13)"}
       skin: {type: number, exclusiveMinimum: 0, description: "Verlet-list skin, d (optional; default 0.3)"}
       fast_skin: {type: number, exclusiveMinimum: 0, description: "Verlet-list skin of a pair of grains moving faster than a free fall through one diameter, d; >= skin (optional; default 2.0)"}
       gas_spacing: {type: number, minimum: 1, description: "mean spacing of the initial gas in units of 2 r_max (optional; default 3.0)"}
