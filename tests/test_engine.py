@@ -455,3 +455,32 @@ def test_a_fed_deposit_comes_to_rest_in_force_balance_and_repeats_bit_for_bit():
     assert a.attrs["deposition"] == "feed" and a.attrs["feed_speed"] == 4.0
     for key in ("position", "contact_pairs", "contact_force", "wall_force"):
         np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
+
+
+_PACKING_DIGEST = """
+import hashlib, sys
+from granstat.engine import PackingParams, make_packing
+pk = make_packing(PackingParams(n=150, width=8.0, deposition="feed"), 11)
+h = hashlib.sha256()
+for a in (pk.position, pk.radius, pk.mass, pk.contact_pairs, pk.contact_force, pk.wall_force):
+    h.update(a.tobytes())
+print(h.hexdigest())
+"""
+
+
+def test_a_packing_is_the_same_bytes_whichever_simd_loops_numpy_picks():
+    """numpy picks its loops by CPU (AVX-512, AVX2, SSE), and some of them (power, exp, log) round
+    differently: a packing must not depend on which, since a last bit anywhere in a chaotic deposit
+    ends in another packing.  Compared here with numpy's optional CPU features switched off; on a
+    CPU with AVX-512 this is the comparison that matters."""
+    import os
+    import subprocess
+    import sys
+
+    plain = os.environ.copy()
+    plain.pop("NPY_DISABLE_CPU_FEATURES", None)
+    baseline = dict(plain, NPY_DISABLE_CPU_FEATURES="AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL "
+                                                    "AVX512_ICL AVX512_SPR AVX2 FMA3 F16C AVX")
+    digests = [subprocess.run([sys.executable, "-c", _PACKING_DIGEST], env=env, capture_output=True, text=True,
+                              check=True).stdout.split()[-1] for env in (plain, baseline)]
+    assert len(digests[0]) == 64 and digests[0] == digests[1]

@@ -343,7 +343,8 @@ def initial_gas(params: PackingParams, rng: np.random.Generator) -> tuple[np.nda
         x, z = _lattice_positions(params, radius, rng)
     vel = rng.normal(0.0, params.gas_speed, size=(n, 2))
     mass = units.mass_of_radius(radius)
-    vel[:, 0] -= np.sum(mass * vel[:, 0]) / np.sum(mass)
+    # math.fsum: exactly rounded, so the same on every CPU (numpy's reductions follow its SIMD width)
+    vel[:, 0] -= math.fsum(mass * vel[:, 0]) / math.fsum(mass)
     return np.column_stack([x % params.width, z]), vel, radius
 
 
@@ -479,7 +480,7 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "", neighbor_
     cp, cf = kernels.contacts(x, z, radius, params.e_star, params.width)
     wall = np.flatnonzero(z < radius).astype(np.int32)
     delta_w = radius[wall] - z[wall]
-    wall_force = kn_wall[wall] * delta_w**1.5
+    wall_force = kn_wall[wall] * delta_w * np.sqrt(delta_w)  # the kernels' delta^{3/2}, no SIMD power
     attrs = dict(engine="granstat", seed=int(seed), r_min=params.r_min, r_max=params.r_max,
                  deformation=params.deformation, protocol=params.protocol, dt=settings.dt_md,
                  adaptive_dt=bool(params.adaptive_dt), gas=params.gas, gas_spacing=float(params.gas_spacing),

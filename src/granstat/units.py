@@ -49,8 +49,13 @@ def minimum_image(dx: np.ndarray | float, width: float) -> np.ndarray | float:
 
 
 def mass_of_radius(radius: np.ndarray | float) -> np.ndarray | float:
-    """Particle mass ``m = (2 r)^3`` (a mean particle has unit mass)."""
-    return (2.0 * np.asarray(radius, dtype=np.float64)) ** 3
+    """Particle mass ``m = (2 r)^3`` (a mean particle has unit mass).
+
+    Two products, not ``** 3``: numpy's SIMD loops for ``power`` (like those for ``exp`` and
+    ``log``) round differently on CPUs with and without AVX-512, and a last bit of a mass is enough
+    for a chaotic deposit to end in another packing; products are rounded the same everywhere."""
+    d = 2.0 * np.asarray(radius, dtype=np.float64)
+    return d * d * d
 
 
 def effective_modulus(deformation: float) -> float:
