@@ -143,10 +143,11 @@ class PackingParams:
     ~0.6 to ~0.1, does not).  Below ~6.5 a fast collision of two small grains gains energy."""
     steps_per_static_period: float = 13.0
     """Time steps per small-oscillation period of the stiffest static contact: the cap
-    :attr:`dt_cap` of the MD step.  A loaded contact oscillates almost harmonically, and velocity
-    Verlet integrates its damped oscillation at 13 steps per period (``omega dt = 0.48``, far
-    inside the stability limit) with its decay per period within a few per cent of the ``dt -> 0``
-    limit (tested)."""
+    :attr:`dt_cap` of the MD step.  A loaded contact oscillates almost harmonically: at 13 steps
+    per period (``omega dt = 0.48``) velocity Verlet follows its converged damped oscillation to
+    within 2.1 % of the initial excess after half and one period, at the damping ratio of the
+    stiffest static contact (~0.8, the damping being proportional to the stiffness) as at 0.2
+    (tested); 6 steps per period blow the stiff one up."""
     adaptive_dt: bool = True
     """MD step from the fastest impact the Verlet list allows at each step (see the module
     docstring); ``False``: the fixed step ``dt`` of the worst-case impact of the whole fall."""
