@@ -458,7 +458,7 @@ def test_a_fed_deposit_comes_to_rest_in_force_balance_and_repeats_bit_for_bit():
 
 
 _PACKING_DIGEST = """
-import hashlib, sys
+import hashlib
 from granstat.engine import PackingParams, make_packing
 pk = make_packing(PackingParams(n=150, width=8.0, deposition="feed"), 11)
 h = hashlib.sha256()

@@ -463,7 +463,7 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "", neighbor_
     pos, vel, radius = initial_gas(params, rng)
     feed, vel = initial_feed(params, vel)
     g = _grains(pos, vel, radius, params)
-    x, z, radius, mass, kn_wall = g.x, g.z, g.radius, g.mass, g.kn_wall
+    x, z, radius, mass = g.x, g.z, g.radius, g.mass
     settings = kernel_settings(params)
     state = kernels.new_state(settings.dt_md, params.fire_alpha0)
     cap = 16 * params.n if neighbor_capacity is None else max(int(neighbor_capacity), 1)
@@ -480,8 +480,7 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "", neighbor_
     x %= params.width
     cp, cf = kernels.contacts(x, z, radius, params.e_star, params.width)
     wall = np.flatnonzero(z < radius).astype(np.int32)
-    delta_w = radius[wall] - z[wall]
-    wall_force = kn_wall[wall] * delta_w * np.sqrt(delta_w)  # the kernels' delta^{3/2}, no SIMD power
+    wall_force = units.hertz_force(radius[wall] - z[wall], radius[wall], params.e_star)
     attrs = dict(engine="granstat", seed=int(seed), r_min=params.r_min, r_max=params.r_max,
                  deformation=params.deformation, protocol=params.protocol, dt=settings.dt_md,
                  adaptive_dt=bool(params.adaptive_dt), gas=params.gas, gas_spacing=float(params.gas_spacing),

@@ -223,8 +223,7 @@ def make_packing_lammps(params: PackingParams, seed: int, *, label: str = "", fr
             raise PackingError(f"{where}: the final state does not import: {exc}") from None
     z, r = imported.position[:, 1], imported.radius
     wall = imported.wall_particles
-    delta = r[wall] - z[wall]
-    wall_force = units.hertz_prefactor(params.e_star, r[wall]) * delta * np.sqrt(delta)
+    wall_force = units.hertz_force(r[wall] - z[wall], r[wall], params.e_star)
     attrs = dict(engine="lammps", seed=int(seed), r_min=params.r_min, r_max=params.r_max,
                  deformation=params.deformation, protocol="md", dt=params.dt, steps=steps,
                  kinetic_energy_per_particle=ke, max_force_residual=fres,

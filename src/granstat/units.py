@@ -77,9 +77,10 @@ def hertz_prefactor(e_star: float, r_eff: np.ndarray | float) -> np.ndarray | fl
 
 
 def hertz_force(delta: np.ndarray | float, r_eff: np.ndarray | float, e_star: float) -> np.ndarray | float:
-    """Elastic normal Hertz force for overlap ``delta`` (zero without overlap)."""
+    """Elastic normal Hertz force for overlap ``delta`` (zero without overlap).  ``delta^{3/2}`` as
+    ``delta * sqrt(delta)``, as in the kernels: no SIMD ``power`` (see :func:`mass_of_radius`)."""
     delta = np.maximum(np.asarray(delta, dtype=np.float64), 0.0)
-    return hertz_prefactor(e_star, r_eff) * delta**1.5
+    return hertz_prefactor(e_star, r_eff) * delta * np.sqrt(delta)
 
 
 @numba.vectorize(["float64(float64, float64)"], cache=True)
