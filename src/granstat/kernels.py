@@ -90,6 +90,8 @@ class VerletList(NamedTuple):
 
     start: np.ndarray
     j: np.ndarray
+    """Partner indices, ``uint32``: numba indexes an array with an unsigned index without the
+    test for a negative (wrap-around) index, which costs the force loop ~15 %."""
     shift: np.ndarray
     """Periodic image shift in x added to ``x[j]``."""
     sum_radii: np.ndarray
@@ -202,7 +204,7 @@ def new_state(dt: float, alpha: float) -> np.ndarray:
 
 def verlet_buffers(n: int, capacity: int) -> VerletList:
     """Empty Verlet-list buffers for ``n`` particles and at most ``capacity`` pairs."""
-    return VerletList(np.zeros(n + 1, np.int64), np.zeros(capacity, np.int64), np.zeros(capacity),
+    return VerletList(np.zeros(n + 1, np.int64), np.zeros(capacity, np.uint32), np.zeros(capacity),
                       np.zeros(capacity), np.zeros(capacity), np.zeros(n))
 
 
@@ -280,7 +282,7 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
             reach[i] = slow_reach
     ncell = ncx * ncz
     cell_start = np.zeros(ncell + 1, dtype=np.int64)
-    members = np.empty(n, dtype=np.int64)
+    members = np.empty(n, dtype=np.uint32)
     cx = np.empty(n, dtype=np.int64)
     cz = np.empty(n, dtype=np.int64)
     for i in range(n):
@@ -313,36 +315,23 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
         xi = x[i]
         zi = z[i]
         ri = r[i]
-        fast_i = reach[i] > slow_reach
+        reach_i = reach[i]
+        fast_i = reach_i > slow_reach
         rigid_i = carried[i] and zi > carried_above
-        if rigid_i and zi - z_open > ri + reach[i] + beyond:
+        if rigid_i and zi - z_open > ri + reach_i + beyond:
             continue
-        span = k_fast if fast_i else 1
-        # a slow particle scans cell by cell (each stops at its first j <= i); a fast one scans
-        # each row as runs of contiguous members: the cells wrapped to the left, those within the
-        # box, those wrapped to the right (the same order as cell by cell)
-        runs = 3 if fast_i else 2 * span + 1
-        lo = cx[i] - span
-        hi = cx[i] + span
-        for dzc in range(-span, span + 1):
-            jz = cz[i] + dzc
-            if jz < 0 or jz >= ncz:
-                continue
-            row = jz * ncx
-            for run in range(runs):
-                if fast_i:
-                    if run == 0:
-                        if lo >= 0:
-                            continue
-                        c0, c1, shift = row + lo + ncx, row + ncx - 1, -width
-                    elif run == 1:
-                        c0, c1, shift = row + max(lo, 0), row + min(hi, ncx - 1), 0.0
-                    else:
-                        if hi < ncx:
-                            continue
-                        c0, c1, shift = row, row + hi - ncx, width
-                else:
-                    jx = lo + run
+        # the two scans below share their last lines (list the pair if near) written out twice:
+        # a numba helper taking the arrays costs more than the scan itself (reference counting)
+        if not fast_i:
+            # cell by cell, each stopping at its first j <= i
+            plain = n_fast == 0 and not rigid_i
+            for dzc in range(-1, 2):
+                jz = cz[i] + dzc
+                if jz < 0 or jz >= ncz:
+                    continue
+                row = jz * ncx
+                for run in range(3):
+                    jx = cx[i] - 1 + run
                     shift = 0.0
                     if jx < 0:
                         jx += ncx
@@ -350,24 +339,58 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
                     elif jx >= ncx:
                         jx -= ncx
                         shift = width
-                    c0 = row + jx
-                    c1 = c0
-                for a in range(cell_start[c0], cell_start[c1 + 1]):
-                    j = members[a]
-                    if fast_i:
-                        # every slow partner, and the fast ones j > i
-                        if j == i or (j < i and reach[j] > slow_reach):
-                            continue
-                    else:
+                    c = row + jx
+                    for a in range(cell_start[c], cell_start[c + 1]):
+                        j = members[a]
                         if j <= i:
                             break
-                        if n_fast > 0 and reach[j] > slow_reach:
-                            continue  # listed under the fast j
+                        if not plain:
+                            if reach[j] > slow_reach:
+                                continue  # listed under the fast j
+                            if rigid_i and carried[j] and z[j] > carried_above:
+                                continue  # moved together by the feed
+                        dx = x[j] + shift - xi
+                        dz = z[j] - zi
+                        rc = ri + r[j] + (reach_i + reach[j])
+                        if dx * dx + dz * dz < rc * rc:
+                            if k >= cap:
+                                return -1
+                            nb.j[k] = j
+                            nb.shift[k] = shift
+                            nb.sum_radii[k] = ri + r[j]
+                            nb.kn[k] = hertz_prefactor(e_star, reduced_radius(ri, r[j]))
+                            k += 1
+            continue
+        # a fast particle scans each row as runs of contiguous members: the cells wrapped to the
+        # left, those within the box, those wrapped to the right (the same order as cell by cell)
+        lo = cx[i] - k_fast
+        hi = cx[i] + k_fast
+        for dzc in range(-k_fast, k_fast + 1):
+            jz = cz[i] + dzc
+            if jz < 0 or jz >= ncz:
+                continue
+            row = jz * ncx
+            for run in range(3):
+                if run == 0:
+                    if lo >= 0:
+                        continue
+                    c0, c1, shift = row + lo + ncx, row + ncx - 1, -width
+                elif run == 1:
+                    c0, c1, shift = row + max(lo, 0), row + min(hi, ncx - 1), 0.0
+                else:
+                    if hi < ncx:
+                        continue
+                    c0, c1, shift = row, row + hi - ncx, width
+                for a in range(cell_start[c0], cell_start[c1 + 1]):
+                    j = members[a]
+                    # every slow partner, and the fast ones j > i
+                    if j == i or (j < i and reach[j] > slow_reach):
+                        continue
                     if rigid_i and carried[j] and z[j] > carried_above:
                         continue  # moved together by the feed
                     dx = x[j] + shift - xi
                     dz = z[j] - zi
-                    rc = ri + r[j] + (reach[i] + reach[j])
+                    rc = ri + r[j] + (reach_i + reach[j])
                     if dx * dx + dz * dz < rc * rc:
                         if k >= cap:
                             return -1
