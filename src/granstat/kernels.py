@@ -89,9 +89,11 @@ class VerletList(NamedTuple):
     """Verlet list: the partners of ``i`` are ``j[start[i]:start[i + 1]]``, each pair listed once."""
 
     start: np.ndarray
+    """Offsets of each particle's partners, ``uint64``."""
     j: np.ndarray
-    """Partner indices, ``uint32``: numba indexes an array with an unsigned index without the
-    test for a negative (wrap-around) index, which costs the force loop ~15 %."""
+    """Partner indices, ``uint32``.  Both are unsigned because numba indexes an array with an
+    unsigned index without the test for a negative (wrap-around) index: in the force loop the
+    tests on ``j`` and on the pair slot ``k`` cost ~25 % (packings are the same bits either way)."""
     shift: np.ndarray
     """Periodic image shift in x added to ``x[j]``."""
     sum_radii: np.ndarray
@@ -204,7 +206,7 @@ def new_state(dt: float, alpha: float) -> np.ndarray:
 
 def verlet_buffers(n: int, capacity: int) -> VerletList:
     """Empty Verlet-list buffers for ``n`` particles and at most ``capacity`` pairs."""
-    return VerletList(np.zeros(n + 1, np.int64), np.zeros(capacity, np.uint32), np.zeros(capacity),
+    return VerletList(np.zeros(n + 1, np.uint64), np.zeros(capacity, np.uint32), np.zeros(capacity),
                       np.zeros(capacity), np.zeros(capacity), np.zeros(n))
 
 
@@ -281,7 +283,7 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
         else:
             reach[i] = slow_reach
     ncell = ncx * ncz
-    cell_start = np.zeros(ncell + 1, dtype=np.int64)
+    cell_start = np.zeros(ncell + 1, dtype=np.uint64)  # unsigned, as VerletList.start
     members = np.empty(n, dtype=np.uint32)
     cx = np.empty(n, dtype=np.int64)
     cz = np.empty(n, dtype=np.int64)
@@ -294,14 +296,14 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
             iz = ncz - 1
         cx[i] = ix
         cz[i] = iz
-        cell_start[iz * ncx + ix + 1] += 1
+        cell_start[iz * ncx + ix + 1] += np.uint64(1)
     for c in range(ncell):
         cell_start[c + 1] += cell_start[c]
     fill = cell_start[:-1].copy()
     for i in range(n - 1, -1, -1):
         c = cz[i] * ncx + cx[i]
         members[fill[c]] = i
-        fill[c] += 1
+        fill[c] += np.uint64(1)
     # the top of the grains that are not rigidly carried: a rigid grain further above has no partner
     z_open = -1e300
     for i in range(n):
