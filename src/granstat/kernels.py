@@ -103,7 +103,11 @@ class VerletList(NamedTuple):
     """Per particle (length N): the displacement since the last build beyond which the list must
     be rebuilt.  A pair is listed if closer than ``r_i + r_j + reach_i + reach_j``, so a pair that
     is not listed cannot touch before one of the two has moved further than its reach."""
-
+    i: np.ndarray
+    """The particle each pair is listed under (``uint32``; ``i[k]`` is constant over
+    ``start[i]:start[i + 1]``), for the force loop's flat passes over the pairs."""
+    work: np.ndarray
+    """Scratch of the force loop, shape ``(6, capacity)`` (:func:`forces`)."""
 
 
 class Feed(NamedTuple):
@@ -207,7 +211,8 @@ def new_state(dt: float, alpha: float) -> np.ndarray:
 def verlet_buffers(n: int, capacity: int) -> VerletList:
     """Empty Verlet-list buffers for ``n`` particles and at most ``capacity`` pairs."""
     return VerletList(np.zeros(n + 1, np.uint64), np.zeros(capacity, np.uint32), np.zeros(capacity),
-                      np.zeros(capacity), np.zeros(capacity), np.zeros(n))
+                      np.zeros(capacity), np.zeros(capacity), np.zeros(n), np.zeros(capacity, np.uint32),
+                      np.zeros((6, capacity)))
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -357,6 +362,7 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
                         if dx * dx + dz * dz < rc * rc:
                             if k >= cap:
                                 return -1
+                            nb.i[k] = i
                             nb.j[k] = j
                             nb.shift[k] = shift
                             nb.sum_radii[k] = ri + r[j]
@@ -396,6 +402,7 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
                     if dx * dx + dz * dz < rc * rc:
                         if k >= cap:
                             return -1
+                        nb.i[k] = i
                         nb.j[k] = j
                         nb.shift[k] = shift
                         nb.sum_radii[k] = ri + r[j]
@@ -412,52 +419,80 @@ def forces(g, nb, a_damp, a_floor, fx, fz):
     With ``a_damp = a_floor = 0`` this is the elastic force plus gravity, the
     quantity whose balance defines a static packing; ``a_floor`` is the time
     constant of the floor's tangential damping ``-k_n delta^{1/2} a_floor v_x``.
+
+    Three passes, so that the square roots and the division of the contact law, which bound
+    the loop, run four pairs at a time (AVX2): gather each pair's separation and relative
+    velocity into ``nb.work`` (:func:`_pair_separations`), the contact law on those contiguous
+    rows without branches (:func:`_pair_forces`), and the sums per particle in the order of the
+    Verlet list (:func:`_sum_pair_forces`).  Each force is the same expression as in a single
+    branchy loop and is summed in the same order, so the trajectory is the same to the bit; a pair
+    that does not touch adds ``+0.0``, which changes no sum.
     """
-    _forces(g.x, g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.j, nb.shift, nb.sum_radii, nb.kn,
-            a_damp, a_floor, fx, fz)
+    npairs = nb.start[g.x.shape[0]]
+    w = nb.work
+    _pair_separations(g.x, g.z, g.vx, g.vz, nb.i, nb.j, nb.shift, npairs, w[0], w[1], w[2], w[3])
+    _pair_forces(w[0], w[1], w[2], w[3], nb.sum_radii, nb.kn, a_damp, npairs, w[4], w[5])
+    _sum_pair_forces(g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.j, w[4], w[5], a_damp, a_floor,
+                     fx, fz)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _forces(x, z, vx, vz, r, m, kn_wall, start, pj, shift, sum_radii, kn, a_damp, a_floor, fx, fz):
-    """:func:`forces` on the bare arrays: the pair loop, written once, with the summation order
-    of the Verlet list (which fixes the trajectory bit for bit)."""
-    n = x.shape[0]
+def _pair_separations(x, z, vx, vz, pi, pj, shift, npairs, dx, dz, dvx, dvz):
+    """Per pair ``k``: ``x_j - x_i`` (with the image shift), ``z_j - z_i`` and ``v_j - v_i``."""
+    for k in range(npairs):
+        i = pi[k]
+        j = pj[k]
+        dx[k] = x[j] + shift[k] - x[i]
+        dz[k] = z[j] - z[i]
+        dvx[k] = vx[j] - vx[i]
+        dvz[k] = vz[j] - vz[i]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _pair_forces(dx, dz, dvx, dvz, sum_radii, kn, a_damp, npairs, fxk, fzk):
+    """Per pair: the force on ``j`` by ``i``, ``F_n n`` with ``F_n = k_n delta^{1/2} (delta - A
+    d(delta)/dt)`` clipped at zero (module :mod:`granstat.engine`), and ``+0.0`` for a pair that
+    does not overlap.  Branch-free, so that it vectorises."""
+    for k in range(npairs):
+        dxk = dx[k]
+        dzk = dz[k]
+        d2 = dxk * dxk + dzk * dzk
+        s = sum_radii[k]
+        d = math.sqrt(d2)
+        inv_d = 1.0 / d  # one division: n = (dx, dz) / d
+        delta = s - d if d2 < s * s else 0.0
+        # rate of overlap growth: d(delta)/dt = -(v_j - v_i) . n
+        vn = (dvx[k] * dxk + dvz[k] * dzk) * inv_d
+        fn = kn[k] * math.sqrt(max(delta, 0.0)) * (delta - a_damp * vn)
+        f = max(fn, 0.0) * inv_d  # F_n n = f (dx, dz)
+        fxk[k] = f * dxk
+        fzk[k] = f * dzk
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _sum_pair_forces(z, vx, vz, r, m, kn_wall, start, pj, fxk, fzk, a_damp, a_floor, fx, fz):
+    """The pair forces summed per particle in the order of the Verlet list (which fixes the
+    trajectory bit for bit), plus the wall and gravity."""
+    n = z.shape[0]
     for i in range(n):
         fx[i] = 0.0
         fz[i] = 0.0
     for i in range(n):
-        xi = x[i]
-        zi = z[i]
-        vxi = vx[i]
-        vzi = vz[i]
         fxi = 0.0
         fzi = -m[i] * _GRAVITY
         for k in range(start[i], start[i + 1]):
             j = pj[k]
-            dx = x[j] + shift[k] - xi
-            dz = z[j] - zi
-            d2 = dx * dx + dz * dz
-            s = sum_radii[k]
-            if d2 < s * s:
-                d = math.sqrt(d2)
-                inv_d = 1.0 / d  # one division: n = (dx, dz) / d
-                delta = s - d
-                # rate of overlap growth: d(delta)/dt = -(v_j - v_i) . n
-                vn = ((vx[j] - vxi) * dx + (vz[j] - vzi) * dz) * inv_d
-                fn = kn[k] * math.sqrt(delta) * (delta - a_damp * vn)
-                if fn > 0.0:
-                    f = fn * inv_d  # F_n n = f (dx, dz)
-                    fxi -= f * dx
-                    fzi -= f * dz
-                    fx[j] += f * dx
-                    fz[j] += f * dz
-        delta = r[i] - zi
+            fxi -= fxk[k]
+            fzi -= fzk[k]
+            fx[j] += fxk[k]
+            fz[j] += fzk[k]
+        delta = r[i] - z[i]
         if delta > 0.0:
-            fn = kn_wall[i] * math.sqrt(delta) * (delta - a_damp * vzi)
+            fn = kn_wall[i] * math.sqrt(delta) * (delta - a_damp * vz[i])
             if fn > 0.0:
                 fzi += fn
             if a_floor > 0.0:
-                fxi -= kn_wall[i] * math.sqrt(delta) * a_floor * vxi
+                fxi -= kn_wall[i] * math.sqrt(delta) * a_floor * vx[i]
         fx[i] += fxi
         fz[i] += fzi
 
