@@ -335,7 +335,10 @@ def initial_gas(params: PackingParams, rng: np.random.Generator) -> tuple[np.nda
     centres on a jittered square lattice of spacing ``gas_spacing * 2 r_max`` (random
     lattice-site order, filled from the bottom), or uniform in the same box, ``r_max <= z <=
     gas_height``, at the same mean density; Gaussian velocities of std ``gas_speed`` with the
-    centre-of-mass x velocity removed.  Returns (pos, vel, radius)."""
+    centre-of-mass x velocity removed.  Returns (pos, vel, radius).  For the ``feed`` deposition
+    the grains are indexed from the bottom up, the order in which the feed releases them, so
+    that the grains still high up are a block of indices the stepping loop can leave out
+    (:func:`granstat.kernels.run`)."""
     n = params.n
     radius = rng.uniform(params.r_min, params.r_max, size=n)
     if params.gas == "random":
@@ -346,16 +349,22 @@ def initial_gas(params: PackingParams, rng: np.random.Generator) -> tuple[np.nda
     mass = units.mass_of_radius(radius)
     # math.fsum: exactly rounded, so the same on every CPU (numpy's reductions follow its SIMD width)
     vel[:, 0] -= math.fsum(mass * vel[:, 0]) / math.fsum(mass)
-    return np.column_stack([x % params.width, z]), vel, radius
+    pos = np.column_stack([x % params.width, z])
+    if params.deposition == "feed":
+        order = np.argsort(z, kind="stable")
+        pos, vel, radius = pos[order], vel[order], radius[order]
+    return pos, vel, radius
 
 
-def initial_feed(params: PackingParams, velocity: np.ndarray) -> tuple[kernels.Feed | None, np.ndarray]:
+def initial_feed(params: PackingParams, position: np.ndarray,
+                 velocity: np.ndarray) -> tuple[kernels.Feed | None, np.ndarray]:
     """The :class:`granstat.kernels.Feed` of the ``feed`` deposition and the gas's starting
-    velocities: every grain carried, at ``(0, -feed_speed)``, keeping ``velocity`` for its release.
-    ``(None, velocity)`` for the ``fall`` deposition."""
+    velocities: every grain carried from its height in ``position``, at ``(0, -feed_speed)``,
+    keeping ``velocity`` for its release.  ``(None, velocity)`` for the ``fall`` deposition."""
     if params.deposition != "feed":
         return None, velocity
-    feed = kernels.Feed(np.ones(params.n, np.bool_), velocity[:, 0].copy(), velocity[:, 1].copy())
+    feed = kernels.Feed(np.ones(params.n, np.bool_), velocity[:, 0].copy(), velocity[:, 1].copy(),
+                        np.ascontiguousarray(position[:, 1], dtype=np.float64).copy())
     return feed, np.column_stack([np.zeros(params.n), np.full(params.n, -params.feed_speed)])
 
 
@@ -461,7 +470,7 @@ def make_packing(params: PackingParams, seed: int, *, label: str = "", neighbor_
     """
     rng = np.random.default_rng(seed)
     pos, vel, radius = initial_gas(params, rng)
-    feed, vel = initial_feed(params, vel)
+    feed, vel = initial_feed(params, pos, vel)
     g = _grains(pos, vel, radius, params)
     x, z, radius, mass = g.x, g.z, g.radius, g.mass
     settings = kernel_settings(params)

@@ -108,23 +108,36 @@ class VerletList(NamedTuple):
     ``start[i]:start[i + 1]``), for the force loop's flat passes over the pairs."""
     work: np.ndarray
     """Scratch of the force loop, shape ``(6, capacity)`` (:func:`forces`)."""
+    n_live: np.ndarray
+    """Shape (1,): the particles from ``n_live[0]`` on are *frozen* -- carried grains too far above
+    everything else to have a partner, or be released, before the next rebuild -- and the force
+    loop skips them (their force stays zero).  :func:`build_neighbors` sets it to N, :func:`run`
+    lowers it (:func:`_frozen_from`)."""
 
 
 class Feed(NamedTuple):
     """The feed of the ``feed`` deposition: a carried grain moves down at ``feed_speed``, feels no
     force and is released -- gets its velocity ``(vx, vz - feed_speed)`` and from then on moves
-    freely -- once it is below ``feed_height`` above the deposit's surface or is touched."""
+    freely -- once it is below ``feed_height`` above the deposit's surface or is touched.
+
+    A carried grain is at height ``z_start - feed_drop``, ``feed_drop`` (:data:`KERNEL_STATE`)
+    being the distance the feed has moved, the sum of ``dt feed_speed`` over the steps.  The
+    stepping loop leaves the grains high above everything else, from an index on, out of every
+    loop until the next rebuild (:func:`run`): indexed bottom-up, as
+    :func:`granstat.engine.initial_gas` indexes a fed gas, most of the feed is such a block."""
 
     carried: np.ndarray
     """Per particle (bool): still carried."""
     vx: np.ndarray
     vz: np.ndarray
     """The gas velocities a grain gets, on top of the feed's, when it is released."""
+    z_start: np.ndarray
+    """Per particle: the height at which the feed took it (``feed_drop = 0``)."""
 
 
 def no_feed(n: int) -> Feed:
     """A :class:`Feed` that carries nothing (the whole gas falls from rest)."""
-    return Feed(np.zeros(n, np.bool_), np.zeros(n), np.zeros(n))
+    return Feed(np.zeros(n, np.bool_), np.zeros(n), np.zeros(n), np.zeros(n))
 
 
 class KernelSettings(NamedTuple):
@@ -188,6 +201,7 @@ KERNEL_STATE = np.dtype([
     ("mid_step", np.int64),
     ("carried", np.int64),
     ("release_level", np.float64),
+    ("feed_drop", np.float64),
 ])
 """The stepping loop's mutable state (a record array of length 1): step ``dt``, FIRE's ``alpha``,
 the last static measures (kinetic energy per particle, max force residual), the step counter,
@@ -195,7 +209,7 @@ the :class:`Phase`, the number of consecutive checks that held, FIRE's count of 
 the Verlet-list rebuilds, the step at which FIRE started, the first check at which no particle
 fell faster than :data:`FALL_SPEED` (the end of the fall; a diagnostic), whether a call returned
 between drift and force (:attr:`Status.NB_OVERFLOW`), the number of grains the :class:`Feed`
-still carries and the height below which it releases them."""
+still carries, the height below which it releases them and the distance it has moved them."""
 
 
 def new_state(dt: float, alpha: float) -> np.ndarray:
@@ -212,7 +226,18 @@ def verlet_buffers(n: int, capacity: int) -> VerletList:
     """Empty Verlet-list buffers for ``n`` particles and at most ``capacity`` pairs."""
     return VerletList(np.zeros(n + 1, np.uint64), np.zeros(capacity, np.uint32), np.zeros(capacity),
                       np.zeros(capacity), np.zeros(capacity), np.zeros(n), np.zeros(capacity, np.uint32),
-                      np.zeros((6, capacity)))
+                      np.zeros((6, capacity)), np.full(1, n, np.int64))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _top_of_open(z, carried, carried_above):
+    """The highest centre of the grains that are not rigidly carried (above ``carried_above``):
+    a rigid grain further above than a pair's cutoff has no partner."""
+    z_open = -1e300
+    for i in range(z.shape[0]):
+        if not (carried[i] and z[i] > carried_above) and z[i] > z_open:
+            z_open = z[i]
+    return z_open
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -309,11 +334,8 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
         c = cz[i] * ncx + cx[i]
         members[fill[c]] = i
         fill[c] += np.uint64(1)
-    # the top of the grains that are not rigidly carried: a rigid grain further above has no partner
-    z_open = -1e300
-    for i in range(n):
-        if not (carried[i] and z[i] > carried_above) and z[i] > z_open:
-            z_open = z[i]
+    nb.n_live[0] = n
+    z_open = _top_of_open(z, carried, carried_above)
     beyond = r_max + fast_reach  # the longest reach (fast_reach >= slow_reach)
     cap = nb.j.shape[0]
     k = 0
@@ -433,7 +455,7 @@ def forces(g, nb, a_damp, a_floor, fx, fz):
     _pair_separations(g.x, g.z, g.vx, g.vz, nb.i, nb.j, nb.shift, npairs, w[0], w[1], w[2], w[3])
     _pair_forces(w[0], w[1], w[2], w[3], nb.sum_radii, nb.kn, a_damp, npairs, w[4], w[5])
     _sum_pair_forces(g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.j, w[4], w[5], a_damp, a_floor,
-                     fx, fz)
+                     nb.n_live[0], fx, fz)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -470,14 +492,13 @@ def _pair_forces(dx, dz, dvx, dvz, sum_radii, kn, a_damp, npairs, fxk, fzk):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _sum_pair_forces(z, vx, vz, r, m, kn_wall, start, pj, fxk, fzk, a_damp, a_floor, fx, fz):
+def _sum_pair_forces(z, vx, vz, r, m, kn_wall, start, pj, fxk, fzk, a_damp, a_floor, n_live, fx, fz):
     """The pair forces summed per particle in the order of the Verlet list (which fixes the
-    trajectory bit for bit), plus the wall and gravity."""
-    n = z.shape[0]
-    for i in range(n):
+    trajectory bit for bit), plus the wall and gravity; zero on the frozen particles."""
+    for i in range(z.shape[0]):
         fx[i] = 0.0
         fz[i] = 0.0
-    for i in range(n):
+    for i in range(n_live):
         fxi = 0.0
         fzi = -m[i] * _GRAVITY
         for k in range(start[i], start[i + 1]):
@@ -506,7 +527,7 @@ def fastest_impact_squared(g, nb, horizon):
     x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius
     h2 = horizon * horizon
     v2_max = 0.0
-    for i in range(x.shape[0]):
+    for i in range(nb.n_live[0]):  # a frozen grain is far above everything
         xi = x[i]
         zi = z[i]
         vxi = vx[i]
@@ -617,6 +638,46 @@ def _was_rigid(z, carried_above, s):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _place_carried(z, feed, drop, lo, hi):
+    """Carried grains ``lo <= i < hi`` to ``z_start - drop`` (:class:`Feed`)."""
+    for i in range(lo, hi):
+        if feed.carried[i]:
+            z[i] = feed.z_start[i] - drop
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _frozen_from(g, nb, carried, carried_above, release_level, s):
+    """Freeze the block of carried grains at the top of the index range that are too far above
+    everything else to be touched or released before the next rebuild; sets ``nb.n_live`` and
+    returns the smallest reach among the frozen grains (``inf`` if none).
+
+    A frozen grain is above ``max(carried_above, release_level, z_open + r_max + fast_skin / 2 +
+    max(r_max, feed_height)) + fast_skin / 2``, ``z_open`` being the top centre of the grains that
+    are not rigidly carried (:func:`_top_of_open`): so it is skipped by the build (no partner), and
+    until the next rebuild -- which comes once the feed has moved a frozen grain further than its
+    reach -- it stays above the top of every free grain plus ``feed_height``, the highest the
+    release level can reach."""
+    z, r = g.z, g.radius
+    n = z.shape[0]
+    r_max = 0.0
+    for i in range(n):
+        if r[i] > r_max:
+            r_max = r[i]
+    far = 0.5 * s.fast_skin  # no particle's reach is longer
+    freeze_above = max(carried_above, release_level,
+                       _top_of_open(z, carried, carried_above) + r_max + far + max(r_max, s.feed_height)) + far
+    n_live = n
+    while n_live > 0 and carried[n_live - 1] and z[n_live - 1] > freeze_above:
+        n_live -= 1
+    nb.n_live[0] = n_live
+    reach = np.inf
+    for i in range(n_live, n):
+        if nb.reach[i] < reach:
+            reach = nb.reach[i]
+    return reach
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _square(a, out):
     for i in range(a.shape[0]):
         out[i] = a[i] * a[i]
@@ -635,6 +696,12 @@ def run(g, nb, s, state, feed):
     Verlet-list overflow returns after the drift of a step with ``mid_step = 1`` and every other
     piece of state saved; called again with larger buffers ``nb``, the kernel rebuilds the list
     and finishes that step, so an overflow changes nothing (tested).
+
+    Carried grains sit at ``z_start - feed_drop`` (:class:`Feed`).  After each rebuild the block of
+    carried grains at the top of the index range that nothing can reach before the next rebuild
+    is frozen (:func:`_frozen_from`): every loop stops at ``nb.n_live``, and their heights are
+    brought up to date at the next rebuild and on return.  As that height is a function of
+    ``feed_drop`` alone, when a grain is updated changes no bit.
     """
     st = state[0]
     x, z, vx, vz, r, m, kn_wall = g
@@ -656,10 +723,15 @@ def run(g, nb, s, state, feed):
     st.release_level = max(st.release_level, s.feed_height)
     rest2 = (0.1 * FALL_SPEED) ** 2  # at rest on the deposit: touched and slower than this
     carried_above = _rigid_above(st, s)
+    z_start = feed.z_start
+    _place_carried(z, feed, st.feed_drop, 0, n)
     if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, s.e_star, x_ref, z_ref, carried, carried_above) < 0:
         return _NB_OVERFLOW
     _square(nb.reach, reach2)
     st.rebuilds += 1
+    frozen_reach = _frozen_from(g, nb, carried, carried_above, st.release_level, s)
+    n_live = nb.n_live[0]
+    drop_at_build = st.feed_drop
     mid_step = st.mid_step == 1
     st.mid_step = 0
     fresh_list = True
@@ -673,6 +745,7 @@ def run(g, nb, s, state, feed):
             fz[i] = 0.0
     dt = st.dt
     alpha = st.alpha
+    status = _STEP_CAP
     while st.steps < s.max_steps:
         if mid_step:  # resuming after an overflow: the half kick and drift of this step are done
             mid_step = False
@@ -686,44 +759,54 @@ def run(g, nb, s, state, feed):
             # --- velocity Verlet: half kick, drift ---
             need = released_rigid  # the list must not miss a struck grain's carried partners
             released_rigid = False
-            # a carried grain has zero force (set below) and the feed's velocity: this moves it
-            # rigidly down at feed_speed
-            for i in range(n):
+            # a carried grain has zero force (set below) and the velocity (0, -feed_speed): the
+            # kick leaves it and the drift is the feed's
+            if st.carried > 0:
+                st.feed_drop += dt * s.feed_speed
+            drop = st.feed_drop
+            for i in range(n_live):
                 vx[i] += 0.5 * dt * fx[i] * inv_m[i]
                 vz[i] += 0.5 * dt * fz[i] * inv_m[i]
                 x[i] += dt * vx[i]
-                z[i] += dt * vz[i]
+                zi = z[i] + dt * vz[i]
+                z[i] = z_start[i] - drop if carried[i] else zi
                 ddx = x[i] - x_ref[i]
                 ddz = z[i] - z_ref[i]
                 if ddx * ddx + ddz * ddz > reach2[i]:
                     need = True
+            if drop - drop_at_build > frozen_reach:
+                need = True  # the frozen grains have moved as far as their reach
             if st.carried > 0:
-                for i in range(n):
+                for i in range(n_live):
                     if carried[i] and z[i] < st.release_level:
                         _release(i, g, feed, s, st)
                         if _was_rigid(z[i], carried_above, s):
                             need = True
             if need:
+                _place_carried(z, feed, st.feed_drop, n_live, n)
+                n_live = n
                 bad = _blew_up(g, s.z_ceiling)
                 if bad >= 0:
-                    st.dt = dt
-                    return bad
+                    status = bad
+                    break
                 carried_above = _rigid_above(st, s)
                 if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, s.e_star, x_ref, z_ref, carried,
                                    carried_above) < 0:
-                    st.dt = dt
-                    st.alpha = alpha
                     st.mid_step = 1
-                    return _NB_OVERFLOW
+                    status = _NB_OVERFLOW
+                    break
                 _square(nb.reach, reach2)
                 st.rebuilds += 1
                 fresh_list = True
+                frozen_reach = _frozen_from(g, nb, carried, carried_above, st.release_level, s)
+                n_live = nb.n_live[0]
+                drop_at_build = st.feed_drop
         # FIRE minimises the conservative energy: no viscous term in that phase
         md = st.phase == _PHASE_MD
         forces(g, nb, s.damping_time if md else 0.0, s.floor_damping_time if md else 0.0, fx, fz)
         if st.carried > 0:
             level = st.release_level - s.feed_height
-            for i in range(n):
+            for i in range(n_live):
                 touched = fx[i] != 0.0 or fz[i] != -m[i] * _GRAVITY
                 if carried[i]:
                     if not touched:
@@ -775,8 +858,8 @@ def run(g, nb, s, state, feed):
         if st.steps % s.check_every == 0:
             bad = _blew_up(g, s.z_ceiling)
             if bad >= 0:
-                st.dt = dt
-                return bad
+                status = bad
+                break
             if st.fall_end == 0 and st.carried == 0 and _fastest_fall(vz) < FALL_SPEED:
                 st.fall_end = st.steps
             ke, res = static_measures(g, nb, fxe, fze)
@@ -800,12 +883,12 @@ def run(g, nb, s, state, feed):
                 else:
                     st.hold = 0
                 if st.hold >= s.hold_checks:
-                    st.dt = dt
-                    st.alpha = alpha
-                    return _STATIC
+                    status = _STATIC
+                    break
+    _place_carried(z, feed, st.feed_drop, n_live, n)
     st.dt = dt
     st.alpha = alpha
-    return _STEP_CAP
+    return status
 
 
 @numba.njit(cache=True, error_model="numpy")
