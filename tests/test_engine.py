@@ -374,6 +374,7 @@ def test_the_feed_carries_the_gas_rigidly_and_releases_it_above_the_deposit():
 
     params = PackingParams(n=300, width=12.0, deposition="feed", feed_speed=4.0, feed_height=2.0)
     pos, vel, radius = initial_gas(params, np.random.default_rng(2))
+    assert np.all(np.diff(pos[:, 1]) >= 0)  # indexed bottom-up, the order of release
     feed, start = initial_feed(params, pos, vel)
     g = _grains(pos, start, radius, params)
     settings = kernel_settings(params, max_steps=4000)._replace(ke_tol=-1.0, force_tol=-1.0, fire=False)
