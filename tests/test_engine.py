@@ -307,6 +307,66 @@ def test_the_random_gas_fills_its_box_without_overlaps_at_the_lattice_density():
     assert abs(np.sum(units.mass_of_radius(r) * vel[:, 0])) < 1e-9
 
 
+def test_the_vectorised_force_loop_is_the_contact_law_summed_in_the_order_of_the_list():
+    """:func:`granstat.kernels.forces` gathers the overlapping pairs and evaluates the contact law
+    four at a time; the forces must be, to the bit, those of one plain loop over the Verlet list
+    (written here in Python) that skips the pairs that do not touch, on a compressed, moving pile
+    with overlaps of every size, pairs that separate fast enough for the damped force to vanish,
+    and grains on the floor."""
+    from granstat import kernels
+    from granstat.engine import _grains
+
+    params = PackingParams(n=300, width=12.0, floor_damping=0.5)
+    rng = np.random.default_rng(8)
+    radius = rng.uniform(params.r_min, params.r_max, params.n)
+    pos = np.column_stack([rng.uniform(0, 12.0, params.n), rng.uniform(0.3, 0.3 + params.n * 0.75 / 12.0, params.n)])
+    vel = rng.normal(0.0, 2.0, (params.n, 2))
+    g = _grains(pos, vel, radius, params)
+    nb = kernels.verlet_buffers(params.n, 100 * params.n)
+    kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.e_star,
+                            np.empty(params.n), np.empty(params.n), np.zeros(params.n, np.bool_), np.inf)
+    a, a_floor = params.damping_time, params.floor_damping * params.damping_time
+    fx, fz = np.zeros(params.n), np.zeros(params.n)
+    kernels.forces(g, nb, a, a_floor, fx, fz)
+    x, z, vx, vz = (v.tolist() for v in (g.x, g.z, g.vx, g.vz))
+    ref_x, ref_z = [0.0] * params.n, [0.0] * params.n
+    touching = clipped = 0
+    for i in range(params.n):
+        fxi, fzi = 0.0, -float(g.mass[i]) * units.GRAVITY
+        for k in range(int(nb.start[i]), int(nb.start[i + 1])):
+            j, s, kn = int(nb.j[k]), float(nb.sum_radii[k]), float(nb.kn[k])
+            dx, dz = x[j] + float(nb.shift[k]) - x[i], z[j] - z[i]
+            d2 = dx * dx + dz * dz
+            if d2 < s * s:
+                touching += 1
+                d = math.sqrt(d2)
+                inv_d = 1.0 / d
+                delta = s - d
+                vn = ((vx[j] - vx[i]) * dx + (vz[j] - vz[i]) * dz) * inv_d
+                fn = kn * math.sqrt(delta) * (delta - a * vn)
+                if fn > 0.0:
+                    f = fn * inv_d
+                    fxi -= f * dx
+                    fzi -= f * dz
+                    ref_x[j] += f * dx
+                    ref_z[j] += f * dz
+                else:
+                    clipped += 1
+        delta = float(g.radius[i]) - z[i]
+        if delta > 0.0:
+            kw = float(g.kn_wall[i])
+            fn = kw * math.sqrt(delta) * (delta - a * vz[i])
+            if fn > 0.0:
+                fzi += fn
+            fxi -= kw * math.sqrt(delta) * a_floor * vx[i]
+        ref_x[i] += fxi
+        ref_z[i] += fzi
+    assert touching > 300 and clipped > 10 and int(nb.start[-1]) > touching + 100
+    assert (g.z < g.radius).sum() >= 3
+    np.testing.assert_array_equal(fx, ref_x)
+    np.testing.assert_array_equal(fz, ref_z)
+
+
 @pytest.mark.parametrize("width", [24.0, 9.0])
 def test_the_verlet_list_holds_every_pair_that_can_touch_before_the_next_rebuild(width):
     """The guarantee of :class:`granstat.kernels.VerletList`: after every particle moves by at most

@@ -59,7 +59,9 @@ Design
   limit at ``gas_spacing`` 3.0 (against 4.0 the crystal and the bottom layer hold; a few bulk
   numbers still move at the paper's precision), those of the fall have none at the bottom
   (README, Preparation): the workflow's paper config uses the feed.  The grains the feed carries
-  cost little: their pairs with each other are left out of the Verlet list.
+  cost little: their pairs with each other are left out of the Verlet list, and those high above
+  everything else are left out of every loop until the next rebuild (the fed gas is indexed from
+  the bottom up, so they are a block of indices; :func:`granstat.kernels.run`).
 * Verlet list: a pair is listed within ``r_i + r_j`` plus the reaches of the two particles, and
   the list is rebuilt once any particle has moved further than its reach: half of ``skin``, or
   half of ``fast_skin`` for a particle moving faster than a free fall through one diameter at the

@@ -15,12 +15,25 @@ Structures
   (image shift, sum of radii, Hertz prefactor) and each particle's *reach*, how far it may move
   before the list must be rebuilt: half the skin, or half of ``fast_skin`` for a particle moving
   faster than :data:`FALL_SPEED` at the rebuild (see :func:`build_neighbors`).
-* :class:`Feed` -- the grains still carried down by the feed, and the velocities they get when
-  they are released (the ``feed`` deposition, :mod:`granstat.engine`).
+* :class:`Feed` -- the grains still carried down by the feed, the heights at which it took them,
+  and the velocities they get when they are released (the ``feed`` deposition,
+  :mod:`granstat.engine`).
 * :class:`KernelSettings` -- every scalar the loop reads, derived from
   :class:`granstat.engine.PackingParams` by :func:`granstat.engine.kernel_settings`.
 * :data:`KERNEL_STATE` -- ``dt``, FIRE's ``alpha``, the last static measures, the step and phase
   counters, and ``mid_step`` (an overflow of the Verlet list returned between drift and force).
+
+Speed
+-----
+The force loop is bound by its two square roots and one division per contact: it gathers the
+pairs' separations into contiguous rows and evaluates the contact law there without branches, so
+that LLVM vectorises it (:func:`forces`).  Indices into the per-particle arrays are unsigned
+(:class:`VerletList`), which spares numba's test for a negative index.  The grains the feed
+carries high above everything else are a block at the end of the index range (a fed gas is
+indexed bottom-up) that every loop leaves out until the next rebuild (:func:`run`).  The first two
+change no bit of a trajectory (tested against the single branchy loop they replace); a carried
+grain's height is ``z_start - feed_drop`` whether it is frozen or not, so neither does when a
+frozen grain is brought up to date.
 
 Forces and the time step are documented in :mod:`granstat.engine`; the shared physics (the Hertz
 prefactor, the reduced radius, the periodic minimum image) are the ufuncs of
