@@ -244,9 +244,10 @@ def test_pack_with_the_lammps_engine_from_the_command_line(tmp_path):
 
     out = tmp_path / "l.h5"
     # LAMMPS runs damped MD until static: on the frictionless floor some seeds keep a grain sliding
-    # for the whole step cap (README, Protocols); these two come to rest within a few seconds
+    # for the whole step cap (README, Protocols); this one comes to rest (~40 s on a slow day; one
+    # seed, the suite's time: a list of seeds is the CLI's, tested with the granstat engine)
     res = subprocess.run([sys.executable, "-m", "granstat.cli", "pack", "--engine", "lammps", "--n", "60",
-                          "--width", "6", "--seeds", "0,2", "-o", out], capture_output=True, text=True)
+                          "--width", "6", "--seeds", "2", "-o", out], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     got = list(read_packings(out))
-    assert [i for i, _ in got] == [0, 2] and all(pk.attrs["engine"] == "lammps" for _, pk in got)
+    assert [i for i, _ in got] == [2] and all(pk.attrs["engine"] == "lammps" for _, pk in got)
