@@ -29,11 +29,13 @@ ensembles:
   crystalline_hard: {realizations: 3, n: 590, r_min: 0.49, r_max: 0.51, width: 12.0, deformation: 1.0e-4,
                      protocol: fire, nc_rule_bulk: angle, nc_rule_bottom: angle}
 # the crosscheck target (`snakemake crosscheck --configfile config/ci.yaml`, needs LAMMPS):
-# the same small damped-MD packings from granstat's engine and from LAMMPS
+# the same small damped-MD packings from granstat's engine and from LAMMPS, with the floor's
+# tangential damping in both (without it a grain sliding on the frictionless floor keeps about
+# one seed in ten moving for millions of steps)
   md_granstat: {engine: granstat, protocol: md, realizations: 4, n: 150, r_min: 0.4, r_max: 0.6, width: 8.0,
-                deformation: 1.0e-3, nc_rule_bulk: none, nc_rule_bottom: angle, skip_failed: true}
+                deformation: 1.0e-3, floor_damping: 1.0, nc_rule_bulk: none, nc_rule_bottom: angle, skip_failed: true}
   md_lammps: {engine: lammps, realizations: 4, n: 150, r_min: 0.4, r_max: 0.6, width: 8.0,
-              deformation: 1.0e-3, nc_rule_bulk: none, nc_rule_bottom: angle, skip_failed: true}
+              deformation: 1.0e-3, floor_damping: 1.0, nc_rule_bulk: none, nc_rule_bottom: angle, skip_failed: true}
 
 # the dense gas falling at once: a short deposit, so that CI stays fast (the paper config feeds the
 # dilute gas; the feed is what LAMMPS cannot run, and this file has a LAMMPS ensemble)

@@ -2,8 +2,9 @@
 # width 24, deformation 1e-3, the same initial gas from the same seeds, damped MD to the same
 # static criterion) through granstat's engine and through LAMMPS. About 20 minutes on 2 cores:
 #   snakemake --cores 2 crosscheck --configfile config/crosscheck.yaml
-# Packings that miss the static criterion within max_steps (a grain sliding on the frictionless
-# floor, about one in ten with damped MD) are left out and logged, in both engines alike.
+# Both engines damp the floor contact tangentially (floor_damping 1, README, Protocols): without
+# it a grain sliding on the frictionless floor keeps about one packing in ten from the static
+# criterion within max_steps. Packings that still miss it are left out and logged, in both alike.
 batch_size: 3
 
 ensembles:
@@ -16,6 +17,7 @@ ensembles:
     r_max: 0.6
     width: 24.0
     deformation: 1.0e-3
+    floor_damping: 1.0
     nc_rule_bulk: none
     nc_rule_bottom: angle
     skip_failed: true
@@ -27,6 +29,7 @@ ensembles:
     r_max: 0.6
     width: 24.0
     deformation: 1.0e-3
+    floor_damping: 1.0
     nc_rule_bulk: none
     nc_rule_bottom: angle
     skip_failed: true

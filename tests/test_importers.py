@@ -217,6 +217,36 @@ def test_a_real_lammps_packing_is_static_and_like_granstats(tmp_path):
     assert abs(len(theirs.wall_particles) - len(ours.wall_particles)) <= 2
 
 
+def _lammps_velocity_x(tmp_path, position, velocity, radius, params, steps: int) -> float:
+    """v_x of the first grain after ``steps`` steps of the LAMMPS deck's physics from this state."""
+    from granstat.lammps import deck_header, write_data
+
+    write_data(tmp_path / "state.data", position, velocity, radius, params, "test state")
+    (tmp_path / "in.test").write_text(deck_header(params, data="state.data") +
+                                      f"compute vx all reduce sum vx\nthermo_style custom step c_vx\nthermo {steps}\n"
+                                      f'run {steps}\nprint "VX $(c_vx:%.17g)"\n')
+    res = subprocess.run([LMP, "-in", "in.test", "-log", "none"], cwd=tmp_path, capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout[-2000:]
+    return float(next(ln.split()[1] for ln in res.stdout.splitlines() if ln.startswith("VX ")))
+
+
+@needs_lammps
+@pytest.mark.parametrize("floor_damping", [0.0, 1.0])
+def test_lammps_floor_damping_is_granstats(tmp_path, floor_damping):
+    """A grain resting on the floor and sliding along it at v_x = 0.3: LAMMPS' deck and granstat's
+    kernel give the same v_x over the same steps, with the floor's tangential damping (v_x decays
+    at ~15 per time unit) and without it (v_x stays: the frictionless floor's zero mode)."""
+    from granstat.engine import PackingParams, simulate
+
+    params = PackingParams(n=1, width=6.0, r_min=0.5, r_max=0.5, protocol="md", floor_damping=floor_damping)
+    pos, vel, r = np.array([[3.0, 0.5 - params.deformation]]), np.array([[0.3, 0.0]]), np.array([0.5])
+    steps = int(0.1 / params.dt)
+    _, ours = simulate(pos, vel, r, params, steps)
+    theirs = _lammps_velocity_x(tmp_path, pos, vel, r, params, steps)
+    assert theirs == pytest.approx(ours[0, 0], rel=1e-9)
+    assert ours[0, 0] == pytest.approx(0.3 if floor_damping == 0 else 0.3 * np.exp(-15 * 0.1), rel=0.3)
+
+
 @needs_lammps
 def test_a_frictional_lammps_packing_balances_its_forces(tmp_path):
     """mu = 0.5 with rolling resistance: static, every particle's forces (tangential parts and
@@ -243,11 +273,12 @@ def test_pack_with_the_lammps_engine_from_the_command_line(tmp_path):
     from granstat.io import read_packings
 
     out = tmp_path / "l.h5"
-    # LAMMPS runs damped MD until static: on the frictionless floor some seeds keep a grain sliding
-    # for the whole step cap (README, Protocols); this one comes to rest (~40 s on a slow day; one
-    # seed, the suite's time: a list of seeds is the CLI's, tested with the granstat engine)
+    # LAMMPS runs damped MD until static, with the floor's tangential damping: without it a grain
+    # sliding on the frictionless floor can keep a seed from rest for millions of steps (README,
+    # Protocols); one seed: a list of seeds is the CLI's, tested with the granstat engine
     res = subprocess.run([sys.executable, "-m", "granstat.cli", "pack", "--engine", "lammps", "--n", "60",
-                          "--width", "6", "--seeds", "2", "-o", out], capture_output=True, text=True)
+                          "--width", "6", "--seeds", "2", "--floor-damping", "1", "-o", out],
+                         capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     got = list(read_packings(out))
     assert [i for i, _ in got] == [2] and all(pk.attrs["engine"] == "lammps" for _, pk in got)

@@ -10,7 +10,10 @@ state through :func:`granstat.importers.import_lammps`:
   ``k_N = (4/3) E*`` (so that LAMMPS' and granstat's ``E*`` agree), and
   viscoelastic damping, whose coefficient ``eta_n0 a m_eff`` is matched to
   granstat's ``k_n A a`` at the mean pair mass ``m_eff = 1/2``;
-* the floor is ``fix wall/gran`` with the same law at ``y = 0``; LAMMPS runs
+* the floor is ``fix wall/gran`` with the same law at ``y = 0``, and its tangential
+  damping (``floor_damping``) the same viscous force as granstat's, ``-k_n delta^{1/2}
+  (floor_damping A) v_x`` on each grain touching it, added by ``fix addforce`` from an
+  atom-style variable of the grain's height, radius and half-step velocity; LAMMPS runs
   in 2D (``enforce2d``), so LAMMPS' ``y`` is granstat's height ``z``; masses
   are set through the density (LAMMPS' read_data takes it per sphere volume,
   also in 2D) so that ``m = (2 r)^3`` as in granstat;
@@ -107,10 +110,25 @@ def write_data(path: Path, position: np.ndarray, velocity: np.ndarray, radius: n
     Path(path).write_text("\n".join(lines) + "\n")
 
 
+def _floor_damping(params: PackingParams) -> str:
+    """The floor's tangential damping, ``-k_n delta^{1/2} (floor_damping A) v_x`` with the wall
+    contact's ``k_n = (4/3) E* sqrt(r)`` and ``delta = r - y`` (zero off the floor): LAMMPS' wall
+    styles have no tangential force without a Coulomb limit, and one at the contact point would
+    spin the disc instead of stopping it.  Empty without ``floor_damping``."""
+    if params.floor_damping == 0:
+        return ""
+    coefficient = float(units.hertz_prefactor(params.e_star, 1.0)) * params.floor_damping * params.damping_time
+    return ("compute floor_radius all property/atom radius\n"
+            f'variable floor_damping atom "-{_f(coefficient)}*sqrt(c_floor_radius*(c_floor_radius-y)*'
+            '(c_floor_radius>y))*vx"\n'
+            "fix floor_damping all addforce v_floor_damping 0.0 0.0\n")
+
+
 def deck_header(params: PackingParams, friction: Friction | None = None, data: str = "gas.data") -> str:
     """The deck up to the time step: units, the data file, the force law, gravity, the floor,
     2D integration and the neighbour list (the physics of :mod:`granstat.engine`)."""
     law = _law(params, friction)
+    floor_damping = _floor_damping(params)
     return f"""\
 # granstat LAMMPS deck: the packings of Snoeijer et al., PRE 70, 011301 (2004), Sec. II-A
 units lj
@@ -124,7 +142,7 @@ pair_coeff * * {law}
 fix grav all gravity 1.0 vector 0 -1 0
 fix nve all nve/sphere disc
 fix floor all wall/gran granular {law} yplane 0.0 NULL
-fix 2d all enforce2d
+{floor_damping}fix 2d all enforce2d
 neighbor {_f(params.skin)} bin
 neigh_modify delay 0 every 1 check yes
 timestep {_f(params.dt)}
@@ -174,11 +192,9 @@ run 0
 def unsupported(params: PackingParams) -> str | None:
     """Why the deck cannot run ``params`` (a setting granstat's engine has and the deck has not),
     or ``None``.  The deck lets the whole gas fall (``deposition: fall``) onto a floor with the
-    normal force law only (``floor_damping: 0``), at the fixed step ``params.dt``."""
+    same floor law, at the fixed step ``params.dt``."""
     if params.deposition != "fall":
         return f"the LAMMPS engine lets the gas fall (deposition 'fall'), got deposition {params.deposition!r}"
-    if params.floor_damping != 0:
-        return f"the LAMMPS engine has no tangential floor damping (floor_damping 0), got {params.floor_damping!r}"
     return None
 
 

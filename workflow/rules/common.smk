@@ -9,7 +9,7 @@ from snakemake.utils import validate
 validate(config, schema="../schemas/config.schema.yaml", set_default=False)
 
 
-ENSEMBLE_KEYS = ("n", "r_min", "r_max", "width", "deformation", "protocol")
+ENSEMBLE_KEYS = ("n", "r_min", "r_max", "width", "deformation", "protocol", "floor_damping")
 GENERATED_KEYS = ("realizations", "n", "r_min", "r_max", "width", "deformation")
 PAPER_ROLES = ("amorphous", "crystalline")
 
@@ -84,7 +84,8 @@ def packing_params(ensemble, cfg=None):
     out = {k: ens[k] for k in ENSEMBLE_KEYS if k in ens}
     if ensemble_source(ensemble, cfg) == "lammps":
         out["protocol"] = "md"
-    return {**out, **cfg["engine"]}
+    # an ensemble's own floor_damping (e.g. for its md protocol) wins over engine's
+    return {**cfg["engine"], **out}
 
 
 def engine_options(ensemble):

@@ -130,6 +130,7 @@ $defs:
       width: {type: number, exclusiveMinimum: 0, description: "period of the box in x (d)"}
       deformation: {type: number, exclusiveMinimum: 0, maximum: 0.05, description: "overlap / d of a mean particle on the wall under its own weight"}
       protocol: {enum: [md, fire], description: "granstat engine: md (damped MD until static, the paper's) or fire; LAMMPS always runs md"}
+      floor_damping: {type: number, minimum: 0, description: "optional, generated: the floor's tangential damping for this ensemble (engine.floor_damping otherwise); it removes md's sliding zero mode"}
       friction: {type: number, minimum: 0, description: "optional, engine lammps: tangential Coulomb coefficient; default 0"}
       rolling_friction: {type: number, minimum: 0, description: "optional, engine lammps with friction: rolling resistance; default 0.1"}
       skip_failed: {type: boolean, description: "optional; leave out (and log) packings that miss the static criterion instead of stopping; default false"}
