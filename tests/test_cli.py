@@ -138,16 +138,24 @@ BAD_INPUTS = [
 
 @pytest.mark.parametrize("command, args, names", BAD_INPUTS,
                          ids=[f"{c}-{i}" for i, (c, _, _) in enumerate(BAD_INPUTS)])
-def test_bad_input_gives_one_line_and_leaves_nothing(tmp_path, files, command, args, names):
+def test_bad_input_gives_one_line_and_leaves_nothing(tmp_path, files, command, args, names, capsys):
+    """In this process (the table is long, and a fresh interpreter per row cost ~3 s of imports):
+    ``main`` returns the exit code and lets nothing but its one line out; an exception escaping it,
+    the traceback a user would see, fails the test.  The subprocess path is tested below."""
+    from granstat.cli import main
+
     out = tmp_path / "out"
     out.mkdir()
     before = {p: p.stat().st_mtime_ns for p in files.rglob("*")}
     argv = ([command] if command else []) + [a.format(out=out, inp=files) for a in args]
-    res = granstat(*argv)
-    assert res.returncode != 0
-    assert "Traceback" not in res.stderr
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1, res.stderr
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's own exits (none expected: the parser raises UsageError)
+        code = exc.code
+    stderr = capsys.readouterr().err
+    assert code != 0
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1, stderr
     assert names in lines[0], lines[0]
     assert lines[0].startswith("granstat")
     assert list(out.rglob("*")) == [], "a failed command left a file behind"
@@ -155,8 +163,11 @@ def test_bad_input_gives_one_line_and_leaves_nothing(tmp_path, files, command, a
 
 
 def test_usage_errors_exit_2_and_failures_exit_1(files, tmp_path):
-    assert granstat("qmodel", "--size", "0", "-o", tmp_path / "q.h5").returncode == 2
-    assert granstat("inspect", files / "truncated.h5").returncode == 1
+    """Through the installed entry point, in a fresh interpreter: the exit code and one line."""
+    for args, code in ((("qmodel", "--size", "0", "-o", tmp_path / "q.h5"), 2), (("inspect", files / "truncated.h5"), 1)):
+        res = granstat(*args)
+        assert res.returncode == code and len(res.stderr.strip().splitlines()) == 1, res.stderr
+        assert res.stderr.startswith("granstat") and "Traceback" not in res.stderr
     res = granstat("--debug", "wall-forces", files / "few.csv")
     assert "Traceback" in res.stderr  # --debug shows it
 

@@ -29,8 +29,15 @@ def _realizations(wd: Path) -> dict:
     return out
 
 
-def assert_same_results(a: Path, b: Path) -> None:
-    """Every packing (dataset contents and attributes), table and figure of two runs is equal."""
+NUMBERS = ["results/tables/paper_comparison.csv", "results/tables/table2_ncnb.csv"]
+"""The targets that make every number of the paper comparison and Table II: every packing, its
+measurement and the q-model runs (threads: 2), without the figures, which only draw them."""
+
+
+def assert_same_results(a: Path, b: Path, *, every_output: bool = True) -> None:
+    """Every packing (dataset contents and attributes), table and figure of run ``a`` equals
+    reference run ``b``'s; with ``every_output``, ``a`` has every table and figure ``b`` has (else
+    ``a`` made a subset of them, e.g. :data:`NUMBERS`)."""
     ra, rb = _realizations(a), _realizations(b)
     assert sorted(ra) == sorted(rb)
     for key in ra:
@@ -38,12 +45,15 @@ def assert_same_results(a: Path, b: Path) -> None:
         assert aa == ab, key
         for k in da:
             np.testing.assert_array_equal(da[k], db[k], err_msg=f"{key} {k}")
+    compared = 0
     for sub in ("tables", "figures"):
-        fa = sorted(p.relative_to(a) for p in (a / "results" / sub).iterdir())
+        fa = sorted(p.relative_to(a) for p in (a / "results" / sub).glob("*"))
         fb = sorted(p.relative_to(b) for p in (b / "results" / sub).iterdir())
-        assert fa == fb
+        assert fa == fb if every_output else set(fa) <= set(fb), (fa, fb)
         for rel in fa:
             assert (a / rel).read_bytes() == (b / rel).read_bytes(), rel
+        compared += len(fa)
+    assert compared > 0
 
 
 def test_killed_run_resumes_and_equals_an_uninterrupted_run(tmp_path, reference_run):
@@ -71,10 +81,12 @@ def test_core_count_and_batch_size_do_not_change_any_result(tmp_path, reference_
     cfg = yaml.safe_load(open(wd / "config/ci.yaml"))
     cfg["batch_size"] = 2  # the reference uses 3
     (wd / "config/ci.yaml").write_text(yaml.safe_dump(cfg))
-    res = _snakemake(wd, "--cores", "1", "all", "--configfile", "config/ci.yaml")
+    # every packing and number on one core, the q-model's two threads included (the figures, drawn
+    # from the same numbers, are compared between two runs by the killed-run test)
+    res = _snakemake(wd, "--cores", "1", *NUMBERS, "--configfile", "config/ci.yaml")
     assert res.returncode == 0, res.stderr[-5000:]
     assert len(list((wd / "results/packings/amorphous").glob("*.h5"))) == 3
-    assert_same_results(wd, reference_run)
+    assert_same_results(wd, reference_run, every_output=False)
 
 
 @pytest.mark.parametrize("damage", ["truncated", "foreign"])

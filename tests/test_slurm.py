@@ -19,13 +19,13 @@ import time
 
 import pytest
 
-from test_faults import assert_same_results
+from test_faults import NUMBERS, assert_same_results
 from conftest import ROOT, copy_workflow as _copy_workflow, run_snakemake as _snakemake
 
 pytestmark = pytest.mark.workflow
 PLUGINS = ["snakemake-executor-plugin-slurm==2.8.0", "snakemake-executor-plugin-slurm-jobstep==0.6.1", "throttler==1.2.3"]
 SLURM_ARGS = ["--executor", "slurm", "--jobs", "4", "--slurm-status-command", "squeue", "--slurm-no-account",
-              "--slurm-init-seconds-before-status-checks", "2", "--latency-wait", "5",
+              "--slurm-init-seconds-before-status-checks", "2", "--seconds-between-status-checks", "3", "--latency-wait", "5",
               "--default-resources", "slurm_partition=debug", "runtime=30", "mem_mb=1000"]
 
 
@@ -56,7 +56,9 @@ def slurm_cluster(tmp_path_factory):
 def test_workflow_runs_through_sbatch_and_matches_a_local_run(tmp_path, slurm_cluster, reference_run):
     wd = _copy_workflow(tmp_path)
     t0 = time.perf_counter()
-    res = _snakemake(wd, "all", *SLURM_ARGS, "--configfile", "config/ci.yaml", timeout=1800, env=slurm_cluster)
+    # every packing, measurement and q-model job through sbatch (the figures are drawn locally from the
+    # same numbers and are compared between two local runs by the killed-run test)
+    res = _snakemake(wd, *NUMBERS, *SLURM_ARGS, "--configfile", "config/ci.yaml", timeout=1800, env=slurm_cluster)
     elapsed = time.perf_counter() - t0
     out = res.stdout + res.stderr
     assert res.returncode == 0, out[-5000:]
@@ -67,4 +69,4 @@ def test_workflow_runs_through_sbatch_and_matches_a_local_run(tmp_path, slurm_cl
         job = re.search(r"^job (\S+):", log.read_text(), re.M).group(1)
         assert job in submitted, (log, job, submitted)
     print(f"\nSLURM run of the CI config: {elapsed:.0f} s, {len(submitted)} sbatch jobs")
-    assert_same_results(wd, reference_run)
+    assert_same_results(wd, reference_run, every_output=False)
