@@ -118,14 +118,14 @@ def fig02(m: EnsembleMeasurement, pk: Packing) -> plt.Figure:
     x3, d3, _ = summary.pdf(m.force_readings.f_l2l_topological)
     a.plot(x3, d3, "--", color="0.4", lw=1, label="layer-to-layer, topological rule")
     plateau = summary.plateau_ratio(m.forces.f_l2l)
-    a.text(0.97, 0.3, f"layer-to-layer peak / level at f = 0.15:\n{plateau.value:.2f} $\\pm$ {plateau.err:.2f}",
-           transform=a.transAxes, ha="right", fontsize=7)
+    a.text(0.97, 0.97, f"layer-to-layer peak / level at f = 0.15:\n{plateau.value:.2f} $\\pm$ {plateau.err:.2f}",
+           transform=a.transAxes, ha="right", va="top", fontsize=7)  # above the inset, clear of the data
     a.set_xlim(0, 4)
     a.set_xlabel("$f$")
     a.set_ylabel("$P(f)$")
     a.legend(frameon=False, loc="lower left", fontsize=8)
     a.set_title("(a)")
-    ins = a.inset_axes([0.55, 0.45, 0.42, 0.4])
+    ins = a.inset_axes([0.55, 0.42, 0.42, 0.4])
     ins.set_yscale("log")
     _errplot(ins, x, d, e, BULK)
     ins.set_xlim(0, 6)
