@@ -286,6 +286,47 @@ def test_the_error_of_a_shape_chi2_is_its_scatter_over_repeated_samples():
             assert np.mean(values) > 2.0 and np.std(values) > 2.0 * np.sqrt(2.0 / 40)
 
 
+def _batches_of_two_kinds(rng, shapes, p_second, n_batches=12, realizations=10, samples=200) -> list[Histogram]:
+    """Batches of packings each of which is wholly of one kind or the other (every bin of a packing
+    moves together, as a crystal with and without a defect)."""
+    out = []
+    for _ in range(n_batches):
+        h = Histogram.empty(np.linspace(0.0, 4.0, 41))
+        for _ in range(realizations):
+            k = shapes[1] if rng.random() < p_second else shapes[0]
+            h.add_realization(rng.gamma(k, 1.0 / k, size=samples))
+        out.append(h)
+    return out
+
+
+def test_the_jackknife_error_of_a_shape_chi2_is_its_scatter_where_the_bins_co_vary():
+    """Known truth: 80 repetitions of a chi2 reading between an ensemble of one distribution and
+    one whose packings are each of one of two kinds; the jackknife over 12 batches per ensemble
+    gives the reading's scatter over the repetitions, the noncentral-chi2 error about half of it."""
+    from granstat.summary import JACKKNIFE_MIN_BATCHES, shape_chi2, shape_chi2_jackknife
+
+    rng = np.random.default_rng(3)
+    values, jackknife, noncentral = [], [], []
+    for _ in range(80):
+        a, b = _batches_of_two_kinds(rng, (1.0, 1.0), 0.0), _batches_of_two_kinds(rng, (1.3, 2.5), 0.5)
+        v = shape_chi2_jackknife(b, a)
+        merged_a, merged_b = a[0], b[0]
+        for h in a[1:]:
+            merged_a = merged_a.merge(h)
+        for h in b[1:]:
+            merged_b = merged_b.merge(h)
+        whole = shape_chi2(merged_b, merged_a)
+        assert v.value == whole.value  # the reading itself is that of the merged batches
+        values.append(v.value)
+        jackknife.append(v.err)
+        noncentral.append(whole.err)
+    scatter = np.std(values)
+    assert 0.8 < np.mean(jackknife) / scatter < 1.3
+    assert np.mean(noncentral) / scatter < 0.7
+    with pytest.raises(ValueError, match="batches"):
+        shape_chi2_jackknife(a[: JACKKNIFE_MIN_BATCHES - 1], b)
+
+
 def test_compare_runs_gives_z_scores_and_flags_identical_values():
     import pandas as pd
 

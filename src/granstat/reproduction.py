@@ -8,7 +8,7 @@ numbers with the deviation in standard errors.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import pandas as pd
@@ -251,10 +251,23 @@ PF_CRYSTAL_READINGS: dict[str, Callable[[EnsembleMeasurement], Histogram]] = {
 against amorphous): without the intralayer contacts, in the deep region, and both."""
 
 
-def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
-                      q: dict[str, QModelResult]) -> dict[str, tuple[float, float, str]]:
-    """key -> (reproduced value, standard error, how it was computed)."""
+def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement, q: dict[str, QModelResult],
+                      batches: tuple[Sequence[EnsembleMeasurement], Sequence[EnsembleMeasurement]] | None = None,
+                      ) -> dict[str, tuple[float, float, str]]:
+    """key -> (reproduced value, standard error, how it was computed).  ``batches``, the
+    measurements of the batches that make ``amor`` and ``crys``, give the crystal-against-amorphous
+    chi2 readings a jackknife error over batches (:func:`granstat.summary.shape_chi2_jackknife`;
+    without them, or with fewer than :data:`granstat.summary.JACKKNIFE_MIN_BATCHES` per ensemble,
+    the error of a noncentral chi2, which is too small where bins co-vary)."""
     out: dict[str, tuple[float, float, str]] = {}
+    jackknife = batches is not None and min(map(len, batches)) >= summary.JACKKNIFE_MIN_BATCHES
+
+    def crystal_vs_amorphous(pick: Callable[[EnsembleMeasurement], Histogram], what: str):
+        if jackknife:
+            value = summary.shape_chi2_jackknife([pick(m) for m in batches[1]], [pick(m) for m in batches[0]])
+            return value, (f"chi2/dof of {what}, f < 4; error: jackknife over the {len(batches[1])} + "
+                           f"{len(batches[0])} batches")
+        return summary.shape_chi2(pick(crys), pick(amor)), f"chi2/dof of {what}, f < 4; error of a noncentral chi2"
 
     def put(key, v: summary.Value | tuple, note=""):
         val, err = (v.value, v.err) if isinstance(v, summary.Value) else v
@@ -282,10 +295,9 @@ def reproduced_values(amor: EnsembleMeasurement, crys: EnsembleMeasurement,
     lo, hi = crys.config.deep_region
     for k in (1, 2):
         put(f"rho_crystal_deep_{k}", (rho[k], err[k]), f"{lo:g} <= h < {hi:g}, n_c rule '{crys.config.nc_rule_bulk}'")
-    put("pf_crystal_vs_amorphous", summary.shape_chi2(crys.forces.f_bulk, amor.forces.f_bulk),
-        "chi2/dof of the bulk P(f), f < 4, every contact; error sqrt(2/dof)")
+    put("pf_crystal_vs_amorphous", *crystal_vs_amorphous(lambda m: m.forces.f_bulk, "the bulk P(f), every contact"))
     for key, pick in PF_CRYSTAL_READINGS.items():
-        put(key, summary.shape_chi2(pick(crys), pick(amor)), "chi2/dof, f < 4; error of a noncentral chi2")
+        put(key, *crystal_vs_amorphous(pick, "P(f)"))
     put("pf_l2l_plateau", summary.plateau_ratio(amor.forces.f_l2l),
         f"max P(f) on [0.3, 1.2] / P(f) on [0.1, 0.2], bottom rule '{amor.config.nc_rule_bottom}'")
     put("pf_l2l_plateau_topological", summary.plateau_ratio(amor.force_readings.f_l2l_topological),

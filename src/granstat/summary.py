@@ -12,6 +12,7 @@ cross-bin covariance (stated where used).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -127,6 +128,56 @@ def shape_chi2(a: Histogram, b: Histogram, x_max: float = 4.0) -> Value:
     dof = max(dof, 1)
     lam = max(chi2 - dof, 0.0)
     return Value(chi2 / dof, float(np.sqrt(2.0 * (dof + 2.0 * lam)) / dof))
+
+
+JACKKNIFE_MIN_BATCHES = 5
+"""Fewest batches per ensemble for :func:`shape_chi2_jackknife` (with fewer the jackknife's own
+scatter exceeds ~30 %; the readings then keep :func:`shape_chi2`'s error)."""
+
+
+def shape_chi2_jackknife(batches_a: Sequence[Histogram], batches_b: Sequence[Histogram],
+                         x_max: float = 4.0) -> Value:
+    """:func:`shape_chi2` of the merged batches of two independent ensembles, with the error of a
+    delete-one-batch jackknife over the batches of each, added in quadrature: ``var = sum over the
+    two ensembles of (n - 1)/n sum_i (c_(i) - mean c_(.))^2``, ``c_(i)`` the reading without batch
+    ``i``.  Batches are independent, so this is the reading's sampling scatter whatever the
+    correlations between the bins of one packing, which the noncentral-chi2 error ignores: where
+    two distributions differ by many errors, ``chi2 - dof`` is a sum of the bins' differences
+    times their fluctuations, and a packing whose forces all shift moves every bin one way (the
+    crystal's readings scattered ~2.5x their noncentral error between runs of the same physics)."""
+    if min(len(batches_a), len(batches_b)) < JACKKNIFE_MIN_BATCHES:
+        raise ValueError(f"shape_chi2_jackknife: needs >= {JACKKNIFE_MIN_BATCHES} batches per ensemble, "
+                         f"got {len(batches_a)} and {len(batches_b)}")
+    whole = [_merged(batches_a), _merged(batches_b)]
+    value = shape_chi2(whole[0], whole[1], x_max).value
+    var = 0.0
+    for side, batches in enumerate((batches_a, batches_b)):
+        readings = []
+        for left_out in _leave_one_out(batches):
+            pair = list(whole)
+            pair[side] = left_out
+            readings.append(shape_chi2(pair[0], pair[1], x_max).value)
+        n = len(readings)
+        var += (n - 1) / n * float(np.sum((np.asarray(readings) - np.mean(readings)) ** 2))
+    return Value(value, float(np.sqrt(var)))
+
+
+def _merged(batches: Sequence[Histogram]) -> Histogram:
+    out = batches[0]
+    for h in batches[1:]:
+        out = out.merge(h)
+    return out
+
+
+def _leave_one_out(batches: Sequence[Histogram]) -> list[Histogram]:
+    """The merge of all batches but one, for each one (prefix and suffix merges: O(n))."""
+    n = len(batches)
+    empty = Histogram.empty(batches[0].edges, batches[0].counts.shape[:-1])
+    prefix, suffix = [empty], [empty]
+    for i in range(n):
+        prefix.append(prefix[-1].merge(batches[i]))
+        suffix.append(suffix[-1].merge(batches[n - 1 - i]))
+    return [prefix[i].merge(suffix[n - 1 - i]) for i in range(n)]
 
 
 def plateau_ratio(h: Histogram, peak: tuple[float, float] = (0.3, 1.2), low: tuple[float, float] = (0.1, 0.2)) -> Value:

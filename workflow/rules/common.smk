@@ -131,6 +131,12 @@ def batch_ids(ensemble):
     return [f"{b:04d}" for b in range(n_batches(ensemble))]
 
 
+def batch_measurements(ensemble):
+    """The measurements of an ensemble's batches, which its aggregate merges (and which give the
+    comparison's crystal-against-amorphous readings their jackknife errors)."""
+    return expand("results/measure/{ensemble}/batch{batch}.h5", ensemble=ensemble, batch=batch_ids(ensemble))
+
+
 def batch_indices(ensemble, batch):
     """Realization indices of one batch (the seeds depend on these indices only)."""
     bs = config["batch_size"]

@@ -21,7 +21,7 @@ rule measure:
 
 rule aggregate:
     input:
-        lambda w: expand("results/measure/{{ensemble}}/batch{batch}.h5", batch=batch_ids(w.ensemble)),
+        lambda w: batch_measurements(w.ensemble),
     output:
         "results/measure/{ensemble}.h5",
     log:

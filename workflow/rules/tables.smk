@@ -54,6 +54,8 @@ rule comparison:
     input:
         amorphous=MEAS["amorphous"],
         crystalline=MEAS["crystalline"],
+        amorphous_batches=batch_measurements(roles()["amorphous"]),
+        crystalline_batches=batch_measurements(roles()["crystalline"]),
         paper_values="config/paper_values.yaml",
         **QMODEL_FILES,
     output:

@@ -39,7 +39,9 @@ with rule_log(snakemake) as log:
         paper = yaml.safe_load(open(inp["paper_values"]))["values"]
         q = {k: read_qmodel(inp[k]) for k in reproduction.QMODEL_RUNS}
         amor, crys = EnsembleMeasurement.load(inp["amorphous"]), EnsembleMeasurement.load(inp["crystalline"])
-        rep = reproduction.reproduced_values(amor, crys, q)
+        batches = tuple([EnsembleMeasurement.load(path) for path in inp[f"{role}_batches"]]
+                        for role in ("amorphous", "crystalline"))
+        rep = reproduction.reproduced_values(amor, crys, q, batches)
         df = reproduction.explain(reproduction.comparison_table(paper, rep), reproduction.sensitivity_readings(amor, crys))
         write(out[0], df.to_csv(index=False))
         write(out[1], "# Paper values versus this reproduction\n\n" + reproduction.to_markdown(df))
