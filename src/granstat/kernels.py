@@ -350,6 +350,9 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
     nb.n_live[0] = n
     z_open = _top_of_open(z, carried, carried_above)
     beyond = r_max + fast_reach  # the longest reach (fast_reach >= slow_reach)
+    # the longest cutoff of a pair with a fast grain, widened against the rounding of the cell
+    # bounds (a grain may lie an ulp outside the row it is sorted into)
+    fast_cutoff = (2.0 * beyond) * (1.0 + 1e-12) + 1e-9
     cap = nb.j.shape[0]
     k = 0
     for i in range(n):
@@ -405,12 +408,18 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
                             k += 1
             continue
         # a fast particle scans each row as runs of contiguous members: the cells wrapped to the
-        # left, those within the box, those wrapped to the right (the same order as cell by cell)
+        # left, those within the box, those wrapped to the right (the same order as cell by cell);
+        # a row further from i than the longest cutoff holds no partner and is skipped, which
+        # leaves the list and its order as they are (trimming each row in x as well costs more
+        # than the pairs it spares)
         lo = cx[i] - k_fast
         hi = cx[i] + k_fast
         for dzc in range(-k_fast, k_fast + 1):
             jz = cz[i] + dzc
             if jz < 0 or jz >= ncz:
+                continue
+            row_bottom = z_lo + jz * cell
+            if max(row_bottom - zi, zi - (row_bottom + cell)) > fast_cutoff:
                 continue
             row = jz * ncx
             for run in range(3):
