@@ -402,6 +402,68 @@ def test_the_verlet_list_holds_every_pair_that_can_touch_before_the_next_rebuild
     assert {(a, b) for a, b in zip(i, j)} <= listed
 
 
+def test_the_contact_list_holds_every_pair_that_can_touch_and_gives_the_same_forces_to_the_bit():
+    """:func:`granstat.kernels.contact_list` keeps the pairs of the Verlet list that can touch
+    before some particle has moved further than its reach in it (which grows with its speed), in
+    the order of the Verlet list: on a compressed pile stirred at two speeds, every pair that
+    touches after each particle has moved by its full reach is kept, far fewer pairs are kept than
+    listed, and the force loop gives the same forces on either list, to the bit, with and without
+    damping.  At rest it keeps too many pairs to be worth it, and says so."""
+    from granstat import kernels
+    from granstat.engine import _grains
+
+    params = PackingParams(n=400, width=12.0, floor_damping=0.5)
+    rng = np.random.default_rng(11)
+    radius = rng.uniform(params.r_min, params.r_max, params.n)
+    pos = np.column_stack([rng.uniform(0, 12.0, params.n), rng.uniform(0.3, 0.3 + params.n * 0.8 / 12.0, params.n)])
+    vel = rng.normal(0.0, 1.0, (params.n, 2)) * np.where(rng.random(params.n) < 0.3, 10.0, 0.05)[:, None]
+    g = _grains(pos, vel, radius, params)
+    nb = kernels.verlet_buffers(params.n, 100 * params.n)
+    npairs = kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.e_star,
+                                     np.empty(params.n), np.empty(params.n), np.zeros(params.n, np.bool_), np.inf)
+    near = kernels.contact_buffers(nb)
+    x_near, z_near, near2 = np.empty(params.n), np.empty(params.n), np.empty(params.n)
+    assert kernels.contact_list(g, nb, near, params.dt, x_near, z_near, near2)  # worth it here
+    kept = int(near.start[-1])
+    reach = near.reach.copy()
+    np.testing.assert_array_equal(near2, reach**2)
+    np.testing.assert_array_equal(x_near, g.x)
+    assert np.all((reach >= kernels.CONTACT_SKIN / 2) & (reach <= nb.reach))
+    assert reach.max() > 2 * reach.min()
+    assert 0 < kept < kernels.CONTACT_FRACTION * npairs
+    listed = [(i, j) for i in range(params.n) for j in nb.j[nb.start[i]:nb.start[i + 1]]]
+    kept_pairs = [(int(near.i[k]), int(near.j[k])) for k in range(kept)]
+    assert kept_pairs == [p for p in listed if p in set(kept_pairs)], "the Verlet list's order"
+    assert all(near.start[i] <= k < near.start[i + 1] for k, (i, _) in enumerate(kept_pairs))
+    angle = rng.uniform(0, 2 * np.pi, params.n)
+    x = g.x + 0.999999 * reach * np.cos(angle)
+    z = g.z + 0.999999 * reach * np.sin(angle)
+    dx = units.minimum_image(x[None, :] - x[:, None], params.width)
+    i, j = np.nonzero(np.triu(np.hypot(dx, z[None, :] - z[:, None]) < radius[:, None] + radius[None, :], 1))
+    assert len(i) > 200
+    assert {(a, b) for a, b in zip(i, j)} <= {(min(a, b), max(a, b)) for a, b in kept_pairs}
+    for a, a_floor in ((0.0, 0.0), (params.damping_time, params.floor_damping * params.damping_time)):
+        f_listed = np.zeros(params.n), np.zeros(params.n)
+        f_kept = np.zeros(params.n), np.zeros(params.n)
+        kernels.forces(g, nb, a, a_floor, *f_listed)
+        kernels.forces(g, near, a, a_floor, *f_kept)
+        np.testing.assert_array_equal(f_kept[0], f_listed[0])
+        np.testing.assert_array_equal(f_kept[1], f_listed[1])
+        assert np.count_nonzero(f_kept[0]) > params.n / 2
+    # a static packing: most listed pairs touch, so the contact list is not worth it, never stale
+    pile = make_packing(PackingParams(n=200, width=10.0), 3)
+    g = _grains(pile.position, np.zeros_like(pile.position), pile.radius, params)
+    nb = kernels.verlet_buffers(pile.radius.size, 100 * pile.radius.size)
+    npairs = kernels.build_neighbors(g, nb, 10.0, params.skin, params.fast_skin, params.e_star, np.empty(200),
+                                     np.empty(200), np.zeros(200, np.bool_), np.inf)
+    near = kernels.contact_buffers(nb)
+    near2 = np.empty(200)
+    assert not kernels.contact_list(g, nb, near, params.dt, np.empty(200), np.empty(200), near2)
+    kept = int(near.start[-1])
+    assert kept >= kernels.CONTACT_FRACTION * npairs and kept >= len(pile.contact_pairs)
+    assert np.all(near2 == np.inf)
+
+
 def test_the_fast_skin_changes_no_force_only_the_rebuilds():
     """At a fixed step the trajectory of a falling gas with a wide skin for the falling grains is
     that of the plain list to rounding (only the order of the force sums differs), with fewer

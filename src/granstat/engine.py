@@ -66,7 +66,10 @@ Design
   the list is rebuilt once any particle has moved further than its reach: half of ``skin``, or
   half of ``fast_skin`` for a particle moving faster than a free fall through one diameter at the
   rebuild.  The falling gas then falls ``fast_skin / 2`` between rebuilds instead of
-  ``skin / 2``; a wider reach lists more pairs but changes no force.
+  ``skin / 2``; a wider reach lists more pairs but changes no force.  Where most listed pairs
+  are still apart (a dilute or falling gas), the forces are summed over a contact list compacted
+  from the Verlet list every few steps, which gives the same bits
+  (:func:`granstat.kernels.contact_list`).
 * Floor: frictionless and flat; ``floor_damping`` adds a viscous tangential
   force ``-k_n delta^{1/2} (floor_damping A) v_x`` to the wall contact, which
   vanishes at rest and so changes no static state.

@@ -14,7 +14,9 @@ Structures
 * :class:`VerletList` -- a Verlet list in CSR form, each pair once, with per-pair constants
   (image shift, sum of radii, Hertz prefactor) and each particle's *reach*, how far it may move
   before the list must be rebuilt: half the skin, or half of ``fast_skin`` for a particle moving
-  faster than :data:`FALL_SPEED` at the rebuild (see :func:`build_neighbors`).
+  faster than :data:`FALL_SPEED` at the rebuild (see :func:`build_neighbors`).  The same
+  structure holds the *contact list* compacted from it (:func:`contact_list`), on which the
+  force loop runs.
 * :class:`Feed` -- the grains still carried down by the feed, the heights at which it took them,
   and the velocities they get when they are released (the ``feed`` deposition,
   :mod:`granstat.engine`).
@@ -28,12 +30,17 @@ Speed
 The force loop is bound by its two square roots and one division per contact: it gathers the
 pairs' separations into contiguous rows and evaluates the contact law there without branches, so
 that LLVM vectorises it (:func:`forces`).  Indices into the per-particle arrays are unsigned
-(:class:`VerletList`), which spares numba's test for a negative index.  The grains the feed
-carries high above everything else are a block at the end of the index range (a fed gas is
-indexed bottom-up) that every loop leaves out until the next rebuild (:func:`run`).  The first two
-change no bit of a trajectory (tested against the single branchy loop they replace); a carried
-grain's height is ``z_start - feed_drop`` whether it is frozen or not, so neither does when a
-frozen grain is brought up to date.
+(:class:`VerletList`), which spares numba's test for a negative index.  Neither changes a bit of
+a trajectory (tested against the single branchy loop they replace).  The force loop runs on a
+*contact list*, the pairs of the Verlet list that can touch within the next few steps, compacted
+from it whenever a particle has moved further than its speed-dependent reach in it
+(:func:`contact_list`): the Verlet list's skin, wide for falling grains so that the list is
+rarely rebuilt, then costs one pass every few steps instead of three every step.  A pair left out
+would have added ``+0.0`` and the pairs keep their order, so the forces are the same bits
+(tested).  The grains the feed carries high above everything else are a block at the end of the
+index range (a fed gas is indexed bottom-up) that every loop leaves out until the next rebuild
+(:func:`run`); a carried grain's height is ``z_start - feed_drop`` whether it is frozen or not,
+so when a frozen grain is brought up to date changes no bit either.
 
 Forces and the time step are documented in :mod:`granstat.engine`; the shared physics (the Hertz
 prefactor, the reduced radius, the periodic minimum image) are the ufuncs of
@@ -209,6 +216,8 @@ KERNEL_STATE = np.dtype([
     ("hold", np.int64),
     ("n_positive", np.int64),
     ("rebuilds", np.int64),
+    ("compactions", np.int64),
+    ("contact_steps", np.int64),
     ("fire_start", np.int64),
     ("fall_end", np.int64),
     ("mid_step", np.int64),
@@ -219,7 +228,8 @@ KERNEL_STATE = np.dtype([
 """The stepping loop's mutable state (a record array of length 1): step ``dt``, FIRE's ``alpha``,
 the last static measures (kinetic energy per particle, max force residual), the step counter,
 the :class:`Phase`, the number of consecutive checks that held, FIRE's count of downhill steps,
-the Verlet-list rebuilds, the step at which FIRE started, the first check at which no particle
+the Verlet-list rebuilds, the compactions of the contact list and the steps whose forces
+ran on it (:func:`contact_list`), the step at which FIRE started, the first check at which no particle
 fell faster than :data:`FALL_SPEED` (the end of the fall; a diagnostic), whether a call returned
 between drift and force (:attr:`Status.NB_OVERFLOW`), the number of grains the :class:`Feed`
 still carries, the height below which it releases them and the distance it has moved them."""
@@ -454,6 +464,80 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
                         k += 1
     nb.start[n] = k
     return k
+
+
+CONTACT_SKIN = 0.05
+"""Skin of the contact list of a slow particle (:func:`contact_list`), in mean diameters."""
+CONTACT_STEPS = 8
+"""A moving particle's reach in the contact list is the distance it moves in this many steps at
+its speed at the compaction (at least ``CONTACT_SKIN / 2``, at most its Verlet-list reach)."""
+CONTACT_FRACTION = 0.6
+"""The contact list is used only if it keeps fewer than this fraction of the Verlet list's pairs:
+in a pile most listed pairs touch (~80 %), and compacting would cost more than it spares."""
+CONTACT_RETEST = 8
+"""After a compaction that was not worth it, the stepping loop compacts again at every
+``CONTACT_RETEST``-th rebuild only (:func:`run`)."""
+
+
+@numba.njit(cache=True, error_model="numpy")
+def contact_buffers(nb):
+    """An empty contact list for the Verlet list ``nb``: the same buffers, sharing its scratch."""
+    n = nb.reach.shape[0]
+    cap = nb.j.shape[0]
+    return VerletList(np.zeros(n + 1, np.uint64), np.zeros(cap, np.uint32), np.zeros(cap), np.zeros(cap),
+                      np.zeros(cap), np.zeros(n), np.zeros(cap, np.uint32), nb.work, np.full(1, n, np.int64))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def contact_list(g, nb, near, dt, x_near, z_near, near2):
+    """Compact the Verlet list ``nb`` into the contact list ``near``: the pairs that can touch
+    before some particle has moved further than its reach in ``near`` (:data:`CONTACT_STEPS`,
+    :data:`CONTACT_SKIN`); the positions at which it was made go into ``x_near, z_near`` and the
+    squared reaches into ``near2``.  Returns whether the force loop should run on it: if it keeps
+    :data:`CONTACT_FRACTION` of the pairs or more, ``near2`` is set to ``inf`` (it never goes
+    stale) and the force loop runs on ``nb`` until the next rebuild.
+
+    The Verlet list of a dilute or falling gas holds many more pairs that are still far apart (a
+    skin of 0.3, and of 2 for a falling grain) than pairs that touch.  The pairs keep their order,
+    and a pair of the Verlet list that does not touch adds ``+0.0`` to every sum (no partial sum
+    of a force is ever ``-0.0``), so the forces are the same to the bit on either list (tested),
+    and which list the loop runs on changes nothing but the time."""
+    x, z, vx, vz = g.x, g.z, g.vx, g.vz
+    n = x.shape[0]
+    h = near.reach
+    h_min = 0.5 * CONTACT_SKIN
+    for i in range(n):
+        hi = CONTACT_STEPS * dt * math.sqrt(vx[i] * vx[i] + vz[i] * vz[i])
+        hi = min(max(hi, h_min), nb.reach[i])
+        h[i] = hi
+        near2[i] = hi * hi
+        x_near[i] = x[i]
+        z_near[i] = z[i]
+    k = 0
+    for i in range(n):
+        near.start[i] = k
+        xi = x[i]
+        zi = z[i]
+        hi = h[i]
+        for a in range(nb.start[i], nb.start[i + 1]):
+            j = nb.j[a]
+            dx = x[j] + nb.shift[a] - xi
+            dz = z[j] - zi
+            rc = nb.sum_radii[a] + (hi + h[j])
+            if dx * dx + dz * dz < rc * rc:
+                near.i[k] = i
+                near.j[k] = j
+                near.shift[k] = nb.shift[a]
+                near.sum_radii[k] = nb.sum_radii[a]
+                near.kn[k] = nb.kn[a]
+                k += 1
+    near.start[n] = k
+    near.n_live[0] = nb.n_live[0]
+    if k >= CONTACT_FRACTION * nb.start[n]:
+        for i in range(n):
+            near2[i] = np.inf  # not worth it: the Verlet list until the next rebuild
+        return False
+    return True
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -736,6 +820,10 @@ def run(g, nb, s, state, feed):
     z_ref = np.empty(n)
     inv_m = 1.0 / m
     reach2 = np.empty(n)
+    near = contact_buffers(nb)  # the force loop's list (contact_list)
+    x_near = np.empty(n)
+    z_near = np.empty(n)
+    near2 = np.empty(n)
     carried = feed.carried
     n_carried = 0
     for i in range(n):
@@ -752,6 +840,8 @@ def run(g, nb, s, state, feed):
     _square(nb.reach, reach2)
     st.rebuilds += 1
     frozen_reach = _frozen_from(g, nb, carried, carried_above, st.release_level, s)
+    on_contacts = contact_list(g, nb, near, st.dt, x_near, z_near, near2)
+    st.compactions += 1
     n_live = nb.n_live[0]
     drop_at_build = st.feed_drop
     mid_step = st.mid_step == 1
@@ -760,7 +850,7 @@ def run(g, nb, s, state, feed):
     released_rigid = False  # a grain left the feed whose pairs with carried grains are not listed
     if not mid_step:
         md = st.phase == _PHASE_MD
-        forces(g, nb, s.damping_time if md else 0.0, s.floor_damping_time if md else 0.0, fx, fz)
+        forces(g, near if on_contacts else nb, s.damping_time if md else 0.0, s.floor_damping_time if md else 0.0, fx, fz)
     for i in range(n):
         if carried[i]:  # the feed carries its grains without force
             fx[i] = 0.0
@@ -781,6 +871,7 @@ def run(g, nb, s, state, feed):
             # --- velocity Verlet: half kick, drift ---
             need = released_rigid  # the list must not miss a struck grain's carried partners
             released_rigid = False
+            stale = False  # a particle has moved further than its reach in the contact list
             # a carried grain has zero force (set below) and the velocity (0, -feed_speed): the
             # kick leaves it and the drift is the feed's
             if st.carried > 0:
@@ -796,6 +887,10 @@ def run(g, nb, s, state, feed):
                 ddz = z[i] - z_ref[i]
                 if ddx * ddx + ddz * ddz > reach2[i]:
                     need = True
+                ddx = x[i] - x_near[i]
+                ddz = z[i] - z_near[i]
+                if ddx * ddx + ddz * ddz > near2[i]:
+                    stale = True
             if drop - drop_at_build > frozen_reach:
                 need = True  # the frozen grains have moved as far as their reach
             if st.carried > 0:
@@ -823,9 +918,16 @@ def run(g, nb, s, state, feed):
                 frozen_reach = _frozen_from(g, nb, carried, carried_above, st.release_level, s)
                 n_live = nb.n_live[0]
                 drop_at_build = st.feed_drop
+                # a list not worth compacting at the last build is tested again every few builds
+                stale = on_contacts or st.rebuilds % CONTACT_RETEST == 0
+            if stale:
+                on_contacts = contact_list(g, nb, near, dt, x_near, z_near, near2)
+                st.compactions += 1
+            if on_contacts:
+                st.contact_steps += 1
         # FIRE minimises the conservative energy: no viscous term in that phase
         md = st.phase == _PHASE_MD
-        forces(g, nb, s.damping_time if md else 0.0, s.floor_damping_time if md else 0.0, fx, fz)
+        forces(g, near if on_contacts else nb, s.damping_time if md else 0.0, s.floor_damping_time if md else 0.0, fx, fz)
         if st.carried > 0:
             level = st.release_level - s.feed_height
             for i in range(n_live):
