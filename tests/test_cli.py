@@ -181,6 +181,33 @@ def test_version_and_help_show_defaults_and_units():
     assert "Input:" in granstat("wall-forces", "--help", check_rc=0).stdout
 
 
+def test_a_command_line_loads_only_its_own_command(tmp_path):
+    """The parser adds the arguments of the named command alone, so ``--version`` and the top
+    level's usage errors load no numba (seconds with the engine's kernels), and a usage error of
+    the q-model loads numba but not the engine; the help of every command is that of the full
+    parser; a packing that does not come to rest is still one line (:func:`granstat.cli._reported`)."""
+    from granstat.cli import _COMMANDS, _reported, build_parser
+    from granstat.engine import PackingError
+
+    code = ("import sys\nfrom granstat.cli import main\n"
+            "loaded = lambda: [m for m in ('numba', 'granstat.engine', 'granstat.kernels') if m in sys.modules]\n"
+            "for argv in (['frobnicate'], []):\n"
+            "    assert main(argv) == 2\n"
+            "try:\n    main(['--version'])\nexcept SystemExit as exc:\n    assert exc.code == 0\n"
+            "print(loaded())\n"
+            "assert main(['qmodel', '--size', '0', '-o', 'q.h5']) == 2\n"
+            "print(loaded())")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip().splitlines()[-2:] == ["[]", "['numba']"], res.stdout
+    full = build_parser()
+    for name, _, _ in _COMMANDS:
+        one = build_parser(only=name)
+        helps = [p._subparsers._group_actions[0].choices[name].format_help() for p in (full, one)]
+        assert helps[0] == helps[1]
+    assert _reported(PackingError("not static")) and _reported(OSError()) and not _reported(KeyError("bug"))
+
+
 def test_wall_forces_reads_headerless_and_decimal_comma_files(tmp_path):
     rng = np.random.default_rng(1)
     forces = 1.0 + rng.gamma(2.0, 1.0, 2000)

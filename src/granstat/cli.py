@@ -479,26 +479,18 @@ def _cmd_import(args: argparse.Namespace) -> int:
 
 # --- parser --------------------------------------------------------------------------
 
-def build_parser() -> argparse.ArgumentParser:
+_FORCE = {"action": "store_true", "help": "replace an existing output file"}
+
+
+def _pack_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``granstat pack``."""
     from .engine import DEPOSITIONS, GASES, PROTOCOLS, PackingParams
-    from .qmodel import LATTICES, MIN_LAYERS, MIN_SIZE
 
     defaults = PackingParams()
-    ap = _Parser(prog="granstat", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--version", action="version", version=f"granstat {__version__}")
-    ap.add_argument("--debug", action="store_true", help="show the Python traceback of a failure")
-    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
-    def command(name: str, help: str, description: str | None = None) -> argparse.ArgumentParser:
-        return sub.add_parser(name, help=help, description=description or help, formatter_class=_Formatter)
-
-    force = {"action": "store_true", "help": "replace an existing output file"}
-
-    p = command("pack", "generate static packings into a granstat.packings HDF5 file",
-                "Generate static packings (Sec. II-A of the paper) into a granstat.packings file.\n"
-                "Units: lengths in mean diameters d, forces in the mean particle's weight m g.\n"
-                "Each finished realization is appended to the output at once: an interrupted run\n"
-                "keeps them, and --resume makes only the missing ones.")
+    p.description = ("Generate static packings (Sec. II-A of the paper) into a granstat.packings file.\n"
+                    "Units: lengths in mean diameters d, forces in the mean particle's weight m g.\n"
+                    "Each finished realization is appended to the output at once: an interrupted run\n"
+                    "keeps them, and --resume makes only the missing ones.")
     p.add_argument("--radii", nargs=2, type=positive_float, default=(defaults.r_min, defaults.r_max),
                    metavar=("R_MIN", "R_MAX"), help="radii uniform in [R_MIN, R_MAX] (d)")
     p.add_argument("--n", type=int_at_least(1), default=defaults.n, help="particles per packing")
@@ -536,19 +528,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--skip-failed", action="store_true",
                    help="report packings that miss the static criterion and go on (default: stop at the first)")
     p.add_argument("--resume", action="store_true", help="keep the realizations already in OUTPUT, make the rest")
-    p.add_argument("--force", **force)
+    p.add_argument("--force", **_FORCE)
     p.add_argument("-o", "--output", required=True, metavar="OUTPUT", help="granstat.packings file (.h5)")
     p.set_defaults(func=_cmd_pack)
 
-    p = command("inspect", "validate packing files and print every realization's attributes",
-                "Validate granstat.packings files (format, datasets, force balance) and print every\n"
-                "realization's attributes; names stale temporary files left by killed writers.")
+
+def _inspect_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``granstat inspect``."""
+    p.description = ("Validate granstat.packings files (format, datasets, force balance) and print every\n"
+                    "realization's attributes; names stale temporary files left by killed writers.")
     p.add_argument("files", nargs="+", metavar="FILE")
     p.set_defaults(func=_cmd_inspect)
 
-    p = command("qmodel", "run the q-model and write per-layer results (HDF5 or CSV)",
-                "Run the q-model of Secs. VI-VII and write per-layer results; the file carries\n"
-                "every parameter, the seed included.")
+
+def _qmodel_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``granstat qmodel``."""
+    from .qmodel import LATTICES, MIN_LAYERS, MIN_SIZE
+
+    p.description = ("Run the q-model of Secs. VI-VII and write per-layer results; the file carries\n"
+                    "every parameter, the seed included.")
     p.add_argument("--lattice", choices=sorted(LATTICES), default="3d",
                    help="2d: two supporting sites; 2d3: Fig. 10a's three; 3d: fcc stacking")
     p.add_argument("--p", type=probability, default=0.0, help="probability that a site cuts one of its bonds")
@@ -560,17 +558,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="linear size of a layer (size sites in 2D, size^2 in 3D)")
     p.add_argument("--realizations", type=int_at_least(1), default=1)
     p.add_argument("--seed", type=int_at_least(0), default=0)
-    p.add_argument("--force", **force)
+    p.add_argument("--force", **_FORCE)
     p.add_argument("-o", "--output", required=True, help="results file, .h5 or .csv")
     p.set_defaults(func=_cmd_qmodel)
 
+
+def _wall_forces_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``granstat wall-forces``."""
     from .wallforces import INPUT_FORMAT_HELP
 
-    p = command("wall-forces", "estimate rho_0, rho_1, gamma and the Table I row from wall forces",
-                "Estimate, from a sample of particle-wall forces (Sec. IV-B), the fraction rho_0\n"
-                "of particles without contacts from above, rho_1 (from lim P(w), w -> 0), the tail\n"
-                "rate gamma of P(w) and the Table I row; each with its error, or 'not determined'.\n\n"
-                + INPUT_FORMAT_HELP)
+    p.description = ("Estimate, from a sample of particle-wall forces (Sec. IV-B), the fraction rho_0\n"
+                    "of particles without contacts from above, rho_1 (from lim P(w), w -> 0), the tail\n"
+                    "rate gamma of P(w) and the Table I row; each with its error, or 'not determined'.\n\n"
+                    + INPUT_FORMAT_HELP)
     p.add_argument("file", help="CSV (or other delimited text) with one force per row")
     p.add_argument("--column", default=None, help="column name (without a header row: its 0-based index); required if several are numeric")
     p.add_argument("--sep", default=",", help="field separator, e.g. ';' or '\\t'")
@@ -580,18 +580,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--p1-zero", type=positive_float, default=0.5,
                    help="assumed P_1(0) (the paper's choice); rho_1 = lim P(w) / P_1(0)")
     p.add_argument("--json", default=None, help="also write the estimate as JSON")
-    p.add_argument("--force", **force)
+    p.add_argument("--force", **_FORCE)
     p.set_defaults(func=_cmd_wall_forces)
 
+
+def _import_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``granstat import``."""
     from .analysis import NC_RULES
     from .importers import CSV_FORMAT_HELP, DEFAULT_TOLERANCE, default_lammps_columns
 
-    p = command("import", "convert packings from LAMMPS dumps or CSV tables into a granstat.packings file",
-                "Convert static packings from other sources into granstat's format and units\n"
-                "(docs/packing-format.md): lengths in mean diameters, forces in the weight of a mean\n"
-                "particle, both stated in the output; zero-force pairs are dropped as neighbours; the\n"
-                "sign convention of the pair forces is worked out; wall forces are derived from the\n"
-                "force balance where the data have none; every packing is checked for static balance.")
+    p.description = ("Convert static packings from other sources into granstat's format and units\n"
+                    "(docs/packing-format.md): lengths in mean diameters, forces in the weight of a mean\n"
+                    "particle, both stated in the output; zero-force pairs are dropped as neighbours; the\n"
+                    "sign convention of the pair forces is worked out; wall forces are derived from the\n"
+                    "force balance where the data have none; every packing is checked for static balance.")
     isub = p.add_subparsers(dest="source", required=True, metavar="SOURCE")
     defaults_y = default_lammps_columns("y")
     lp = isub.add_parser("lammps", formatter_class=_Formatter,
@@ -622,15 +624,19 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--tolerance", type=positive_float, default=DEFAULT_TOLERANCE,
                         help="largest accepted force residual per particle (m g)")
         sp.add_argument("--allow-unbalanced", action="store_true", help="import packings that are not static")
-        sp.add_argument("--force", **force)
+        sp.add_argument("--force", **_FORCE)
         sp.add_argument("-o", "--output", required=True, help="granstat.packings file (.h5)")
         sp.set_defaults(func=_cmd_import)
 
-    p = command("analyse", "the paper's numbers, with errors, for any granstat.packings files",
-                "Measure packing files as the workflow does (granstat.analysis.EnsembleMeasurement) and\n"
-                "print the paper's numbers with their errors: bulk and bottom rho_{n_c}, Table II, the bulk\n"
-                "<n_c + n_b>, the top surface, bulk <f^2> and <w^2>, and the peak of the bulk P(f).\n"
-                "The files may come from any source (docs/packing-format.md).")
+
+def _analyse_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``granstat analyse``."""
+    from .analysis import NC_RULES
+
+    p.description = ("Measure packing files as the workflow does (granstat.analysis.EnsembleMeasurement) and\n"
+                    "print the paper's numbers with their errors: bulk and bottom rho_{n_c}, Table II, the bulk\n"
+                    "<n_c + n_b>, the top surface, bulk <f^2> and <w^2>, and the peak of the bulk P(f).\n"
+                    "The files may come from any source (docs/packing-format.md).")
     p.add_argument("files", nargs="+", metavar="FILE")
     p.add_argument("--bulk", nargs=2, type=_number, default=(10.0, 30.0), metavar=("LO", "HI"),
                    help="bulk region LO <= h < HI (d)")
@@ -639,17 +645,57 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--intralayer-angle", type=_number, default=20.0, help="the angle rule's angle (degrees)")
     p.add_argument("--json", default=None, help="also write the numbers as JSON")
     p.add_argument("--csv", default=None, help="also write the numbers as CSV (quantity, index, value, error)")
-    p.add_argument("--force", **force)
+    p.add_argument("--force", **_FORCE)
     p.set_defaults(func=_cmd_analyse)
 
-    p = command("compare-runs", "how much two workflow runs (results directories) differ, "
-                                "in standard errors: every reproduced number and the main distributions")
+
+def _compare_runs_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``granstat compare-runs``."""
     p.add_argument("a", help="results directory of the reference run")
     p.add_argument("b", help="results directory of the other run")
     p.add_argument("-o", "--output", default=None, help="CSV of the per-quantity comparison")
-    p.add_argument("--force", **force)
+    p.add_argument("--force", **_FORCE)
     p.set_defaults(func=_cmd_compare_runs)
+
+
+_COMMANDS = (
+    ("pack", "generate static packings into a granstat.packings HDF5 file", _pack_arguments),
+    ("inspect", "validate packing files and print every realization's attributes", _inspect_arguments),
+    ("qmodel", "run the q-model and write per-layer results (HDF5 or CSV)", _qmodel_arguments),
+    ("wall-forces", "estimate rho_0, rho_1, gamma and the Table I row from wall forces", _wall_forces_arguments),
+    ("import", "convert packings from LAMMPS dumps or CSV tables into a granstat.packings file", _import_arguments),
+    ("analyse", "the paper's numbers, with errors, for any granstat.packings files", _analyse_arguments),
+    ("compare-runs", "how much two workflow runs (results directories) differ, in standard errors: every "
+                     "reproduced number and the main distributions", _compare_runs_arguments),
+)
+"""Each command: its name, its one-line help and the function that adds its arguments."""
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The command-line parser.  ``only`` names the one command whose arguments are added; the
+    others get their name and help, which is all ``granstat --help`` shows and all the dispatch
+    needs, so that a command line imports only the modules of its own command's defaults and
+    choices (the engine's numba kernels take seconds to load).  ``None`` adds every command's."""
+    ap = _Parser(prog="granstat", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--version", action="version", version=f"granstat {__version__}")
+    ap.add_argument("--debug", action="store_true", help="show the Python traceback of a failure")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, help, add_arguments in _COMMANDS:
+        p = sub.add_parser(name, help=help, description=help, formatter_class=_Formatter)
+        if only is None or only == name:
+            add_arguments(p)
     return ap
+
+
+def _reported(exc: Exception) -> bool:
+    """Whether a failure is reported in one line: granstat's own errors, bad values (a
+    :class:`granstat.io.FormatError` is one), files that cannot be read or written, and packings
+    that do not come to rest (:class:`granstat.engine.PackingError`; only a command that has
+    imported the engine can raise it, so the test does not import it)."""
+    if isinstance(exc, (CommandError, ValueError, OSError)):
+        return True
+    engine = sys.modules.get(f"{__package__}.engine")
+    return engine is not None and isinstance(exc, engine.PackingError)
 
 
 def _one_line(text: str) -> str:
@@ -663,13 +709,13 @@ def _terminate(signum, frame) -> None:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv[: argv.index("--") if "--" in argv else len(argv)]
-    from .engine import PackingError
-    from .io import FormatError
+    # granstat's own options take no value: the first command name on the line is the command
+    command = next((a for a in argv if a in {name for name, _, _ in _COMMANDS}), "")
 
     prog = "granstat"
     previous = signal.signal(signal.SIGTERM, _terminate) if hasattr(signal, "SIGTERM") else None
     try:
-        parser = build_parser()
+        parser = build_parser(only=command)
         args = parser.parse_args(argv)
         prog = f"granstat {args.command}"
         return int(args.func(args))
@@ -679,8 +725,8 @@ def main(argv: list[str] | None = None) -> int:
         message = str(exc)
         print(message if message.startswith("granstat") else f"{prog}: {message}", file=sys.stderr)
         return exc.exit_code
-    except (CommandError, FormatError, PackingError, ValueError, OSError) as exc:
-        if debug:
+    except Exception as exc:
+        if debug or not _reported(exc):
             raise
         code = exc.exit_code if isinstance(exc, CommandError) else EXIT_FAILURE
         print(f"{prog}: {_one_line(exc)}", file=sys.stderr)
