@@ -928,27 +928,32 @@ def run(g, nb, s, state, feed):
         # FIRE minimises the conservative energy: no viscous term in that phase
         md = st.phase == _PHASE_MD
         forces(g, near if on_contacts else nb, s.damping_time if md else 0.0, s.floor_damping_time if md else 0.0, fx, fz)
+        n_kick = n
         if st.carried > 0:
+            # the feed's bookkeeping before the kick, on the velocities before it: a carried grain
+            # without force keeps its velocity (its force is set to zero, which the kick adds as
+            # +0.0: the same bits), a struck one is released; the highest grain at rest on the
+            # deposit raises the release level (a maximum: the same in any order)
             level = st.release_level - s.feed_height
             for i in range(n_live):
-                touched = fx[i] != 0.0 or fz[i] != -m[i] * _GRAVITY
+                touched = (fx[i] != 0.0) | (fz[i] != -m[i] * _GRAVITY)
                 if carried[i]:
                     if not touched:
                         fx[i] = 0.0
                         fz[i] = 0.0
-                        continue
-                    _release(i, g, feed, s, st)  # struck by a grain bouncing off the deposit
-                    if _was_rigid(z[i], carried_above, s):
-                        released_rigid = True
-                elif touched and vx[i] * vx[i] + vz[i] * vz[i] < rest2 and z[i] + r[i] > level:
-                    level = z[i] + r[i]
-                vx[i] += 0.5 * dt * fx[i] * inv_m[i]
-                vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+                    else:
+                        _release(i, g, feed, s, st)  # struck by a grain bouncing off the deposit
+                        if _was_rigid(z[i], carried_above, s):
+                            released_rigid = True
+                else:
+                    top = z[i] + r[i]
+                    at_rest = touched & (vx[i] * vx[i] + vz[i] * vz[i] < rest2)
+                    level = top if at_rest & (top > level) else level
             st.release_level = level + s.feed_height
-        else:
-            for i in range(n):
-                vx[i] += 0.5 * dt * fx[i] * inv_m[i]
-                vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+            n_kick = n_live
+        for i in range(n_kick):
+            vx[i] += 0.5 * dt * fx[i] * inv_m[i]
+            vz[i] += 0.5 * dt * fz[i] * inv_m[i]
         st.steps += 1
         # --- FIRE velocity mixing ---
         if st.phase == _PHASE_FIRE:
