@@ -277,7 +277,8 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
 
     Cells have the size of the longest slow-pair cutoff, ``2 r_max + skin``, and are a counting
     sort: the members of each cell lie contiguously in *descending* index order, so the scan of
-    a slow particle for slow partners ``j > i`` in a cell stops at the first ``j <= i``.  A pair
+    a slow particle for slow partners ``j > i`` in a cell reads only its first members, as many as
+    the cell has above ``i`` (counted down as ``i`` rises; no test of ``j`` ends the scan).  A pair
     with a fast particle is found from the fast one, which scans the cells within its longer
     cutoff, and is listed under it.  The pairs of each ``i`` come in a fixed order (cell offsets
     in z, then x, then descending ``j``), which fixes the summation order of the forces and so
@@ -357,6 +358,11 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
         c = cz[i] * ncx + cx[i]
         members[fill[c]] = i
         fill[c] += np.uint64(1)
+    # above[c]: how many members of cell c have an index above the particle being scanned (the
+    # first ones: a cell lists its members in descending order), kept as i rises
+    above = np.empty(ncell, dtype=np.uint64)
+    for c in range(ncell):
+        above[c] = cell_start[c + 1] - cell_start[c]
     nb.n_live[0] = n
     z_open = _top_of_open(z, carried, carried_above)
     beyond = r_max + fast_reach  # the longest reach (fast_reach >= slow_reach)
@@ -367,6 +373,7 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
     k = 0
     for i in range(n):
         nb.start[i] = k
+        above[cz[i] * ncx + cx[i]] -= np.uint64(1)
         xi = x[i]
         zi = z[i]
         ri = r[i]
@@ -378,7 +385,7 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
         # the two scans below share their last lines (list the pair if near) written out twice:
         # a numba helper taking the arrays costs more than the scan itself (reference counting)
         if not fast_i:
-            # cell by cell, each stopping at its first j <= i
+            # cell by cell, the members j > i of each
             plain = n_fast == 0 and not rigid_i
             for dzc in range(-1, 2):
                 jz = cz[i] + dzc
@@ -395,10 +402,8 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
                         jx -= ncx
                         shift = width
                     c = row + jx
-                    for a in range(cell_start[c], cell_start[c + 1]):
+                    for a in range(cell_start[c], cell_start[c] + above[c]):
                         j = members[a]
-                        if j <= i:
-                            break
                         if not plain:
                             if reach[j] > slow_reach:
                                 continue  # listed under the fast j
