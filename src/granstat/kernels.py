@@ -749,6 +749,30 @@ def _was_rigid(z, carried_above, s):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _bottom_up(feed):
+    """Whether the carried grains are indexed bottom-up (``z_start`` non-decreasing over them),
+    as :func:`granstat.engine.initial_gas` indexes a fed gas: the feed then releases them in
+    the order of their indices (except a struck one), and the stepping loop's test for
+    releases can stop at the first carried grain above the release level."""
+    z_prev = -np.inf
+    for i in range(feed.carried.shape[0]):
+        if feed.carried[i]:
+            if feed.z_start[i] < z_prev:
+                return False
+            z_prev = feed.z_start[i]
+    return True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _next_carried(carried, i):
+    """The lowest index ``>= i`` of a carried grain (N if none)."""
+    n = carried.shape[0]
+    while i < n and not carried[i]:
+        i += 1
+    return i
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _place_carried(z, feed, drop, lo, hi):
     """Carried grains ``lo <= i < hi`` to ``z_start - drop`` (:class:`Feed`)."""
     for i in range(lo, hi):
@@ -839,6 +863,8 @@ def run(g, nb, s, state, feed):
     rest2 = (0.1 * FALL_SPEED) ** 2  # at rest on the deposit: touched and slower than this
     carried_above = _rigid_above(st, s)
     z_start = feed.z_start
+    bottom_up = _bottom_up(feed)
+    first_carried = _next_carried(carried, 0)
     _place_carried(z, feed, st.feed_drop, 0, n)
     if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, s.e_star, x_ref, z_ref, carried, carried_above) < 0:
         return _NB_OVERFLOW
@@ -899,11 +925,19 @@ def run(g, nb, s, state, feed):
             if drop - drop_at_build > frozen_reach:
                 need = True  # the frozen grains have moved as far as their reach
             if st.carried > 0:
-                for i in range(n_live):
-                    if carried[i] and z[i] < st.release_level:
-                        _release(i, g, feed, s, st)
-                        if _was_rigid(z[i], carried_above, s):
-                            need = True
+                # the carried grains below the release level, lowest index first; in a feed
+                # indexed bottom-up they are the first carried ones (:func:`_next_carried`)
+                i = first_carried if bottom_up else 0
+                while i < n_live:
+                    if carried[i]:
+                        if z[i] < st.release_level:
+                            _release(i, g, feed, s, st)
+                            if _was_rigid(z[i], carried_above, s):
+                                need = True
+                        elif bottom_up:
+                            break  # every carried grain above i is higher
+                    i += 1
+                first_carried = _next_carried(carried, first_carried)
             if need:
                 _place_carried(z, feed, st.feed_drop, n_live, n)
                 n_live = n
@@ -940,7 +974,12 @@ def run(g, nb, s, state, feed):
             # +0.0: the same bits), a struck one is released; the highest grain at rest on the
             # deposit raises the release level (a maximum: the same in any order)
             level = st.release_level - s.feed_height
-            for i in range(n_live):
+            for i in range(min(first_carried, n_live)):  # free grains: none below it is carried
+                top = z[i] + r[i]
+                touched = (fx[i] != 0.0) | (fz[i] != -m[i] * _GRAVITY)
+                at_rest = touched & (vx[i] * vx[i] + vz[i] * vz[i] < rest2)
+                level = top if at_rest & (top > level) else level
+            for i in range(first_carried, n_live):
                 touched = (fx[i] != 0.0) | (fz[i] != -m[i] * _GRAVITY)
                 if carried[i]:
                     if not touched:
