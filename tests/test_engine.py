@@ -572,6 +572,31 @@ def test_leaving_the_rigid_feed_out_of_the_verlet_list_changes_no_force():
     assert np.abs(a - b).max() < 1e-8
 
 
+def test_the_feed_releases_the_same_grains_whatever_order_the_gas_is_indexed_in():
+    """The stepping loop's test for releases stops at the first carried grain above the release
+    level when the gas is indexed bottom-up (as ``initial_gas`` indexes it) and tests every grain
+    otherwise: the same gas, shuffled, releases the same grains and follows the same trajectory
+    (to the rounding of another order of the force sums)."""
+    from granstat import kernels
+    from granstat.engine import _grains, _run, initial_feed, initial_gas, kernel_settings
+
+    params = PackingParams(n=300, width=12.0, deposition="feed", gas_spacing=1.5)
+    pos, vel, radius = initial_gas(params, np.random.default_rng(6))
+    ends = []
+    for order in (np.arange(params.n), np.random.default_rng(0).permutation(params.n)):
+        feed, start = initial_feed(params, pos[order], vel[order])
+        g = _grains(pos[order], start, radius[order], params)
+        settings = kernel_settings(params, dt=params.dt, max_steps=int(4.0 / params.dt), static_criterion=False)
+        state = kernels.new_state(params.dt, 0.0)
+        assert _run(g, settings, state, 16 * params.n, feed) == kernels.Status.STEP_CAP
+        back = np.argsort(order)
+        ends.append((np.column_stack([g.x % params.width, g.z, g.vx, g.vz])[back], feed.carried[back]))
+    (a, carried_a), (b, carried_b) = ends
+    assert 50 < params.n - carried_a.sum() < params.n - 50  # dozens of releases
+    np.testing.assert_array_equal(carried_a, carried_b)
+    assert np.abs(a - b).max() < 1e-6
+
+
 def test_a_fed_deposit_comes_to_rest_in_force_balance_and_repeats_bit_for_bit():
     params = PackingParams(n=150, width=8.0, deposition="feed", feed_speed=4.0)
     a, b = make_packing(params, 4), make_packing(params, 4)
