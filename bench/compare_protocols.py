@@ -7,7 +7,7 @@ the workflow's n_c rules for that ensemble), bulk <f^2>, and against the first
 variant (the reference) the chi-square of the main distributions and the z of
 <n_c + n_b> (granstat.reproduction.compare_measurements).
 
-A variant is ``protocol[:key=value,key=value]`` with ``granstat.engine.PackingParams``
+A variant is ``protocol[:key=value,key=value]`` with ``granstat.params.PackingParams``
 keys, e.g. ``md``, ``fire``, ``fire:settle_ke=1e-2,gas_spacing=1.25``.
 
 Usage: python bench/compare_protocols.py [--ensemble amorphous|crystalline] [--n N] VARIANT...

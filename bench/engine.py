@@ -16,7 +16,7 @@ Prints, on one thread:
     day).
 
 Usage: python bench/engine.py [SEEDS] [MD_SEEDS] [key=value ...]
-(``key=value`` override granstat.engine.PackingParams, e.g. ``adaptive_dt=0 gas_spacing=1.25``;
+(``key=value`` override granstat.params.PackingParams, e.g. ``adaptive_dt=0 gas_spacing=1.25``;
 the defaults are those of the workflow's amorphous ensemble).
 """
 

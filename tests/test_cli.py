@@ -182,9 +182,10 @@ def test_version_and_help_show_defaults_and_units():
 
 
 def test_a_command_line_loads_only_its_own_command(tmp_path):
-    """The parser adds the arguments of the named command alone, so ``--version`` and the top
-    level's usage errors load no numba (seconds with the engine's kernels), and a usage error of
-    the q-model loads numba but not the engine; the help of every command is that of the full
+    """The parser adds the arguments of the named command alone, so ``--version``, the top
+    level's usage errors and those of ``pack`` (its defaults and checks are
+    :mod:`granstat.params`) load no numba (seconds with the engine's kernels), and a usage error
+    of the q-model loads numba but not the engine; the help of every command is that of the full
     parser; a packing that does not come to rest is still one line (:func:`granstat.cli._reported`)."""
     from granstat.cli import _COMMANDS, _reported, build_parser
     from granstat.engine import PackingError
@@ -195,11 +196,16 @@ def test_a_command_line_loads_only_its_own_command(tmp_path):
             "    assert main(argv) == 2\n"
             "try:\n    main(['--version'])\nexcept SystemExit as exc:\n    assert exc.code == 0\n"
             "print(loaded())\n"
+            "open('old.h5', 'w').close()\n"
+            "for argv in (['--n', '0'], ['--deformation', '0.5'], ['--friction', '0.3'], ['--force', '--resume']):\n"
+            "    assert main(['pack', *argv, '-o', 'p.h5']) == 2\n"
+            "assert main(['pack', '-o', 'old.h5']) == 2\n"
+            "print(loaded())\n"
             "assert main(['qmodel', '--size', '0', '-o', 'q.h5']) == 2\n"
             "print(loaded())")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
     assert res.returncode == 0, res.stderr
-    assert res.stdout.strip().splitlines()[-2:] == ["[]", "['numba']"], res.stdout
+    assert res.stdout.strip().splitlines()[-3:] == ["[]", "[]", "['numba']"], res.stdout
     full = build_parser()
     for name, _, _ in _COMMANDS:
         one = build_parser(only=name)

@@ -7,8 +7,9 @@ Phys. Rev. E 70, 011301 (2004).
 Modules
 -------
 units        conventions (d = g = 1, m = (2r)^3, forces in mean weights), Hertz law ufuncs
+params       an ensemble's packing parameters (Sec. II-A), validated; no numba
 kernels      numba stepping loop: named settings and state, Status codes
-engine       2D Hertzian packings under gravity (Sec. II-A): parameters, preparation, driver
+engine       2D Hertzian packings under gravity (Sec. II-A): physics, preparation, driver
 lammps       LAMMPS as a second engine for the same physics
 ensemble     seeds and batches of realizations
 io           the ``granstat.packings`` HDF5 format and atomic writes

@@ -187,9 +187,7 @@ def _clock(seconds: float) -> str:
 # --- commands ------------------------------------------------------------------------
 
 def _cmd_pack(args: argparse.Namespace) -> int:
-    from .engine import PackingError, PackingParams
-    from .ensemble import packing_maker, packing_summary, realization_seed
-    from .io import PackingAppender
+    from .params import PackingParams  # the arguments are checked before numba and the engine load
 
     try:
         params = PackingParams(n=args.n, r_min=args.radii[0], r_max=args.radii[1], width=args.width,
@@ -204,6 +202,10 @@ def _cmd_pack(args: argparse.Namespace) -> int:
     file_params = {"ensemble": args.ensemble, "base_seed": args.base_seed, **params.to_dict()}
     if args.friction > 0 and args.engine != "lammps":
         raise UsageError("--friction needs --engine lammps (granstat's engine is frictionless, as the paper)")
+    from .engine import PackingError
+    from .ensemble import packing_maker, packing_summary, realization_seed
+    from .io import PackingAppender
+
     if args.engine == "lammps":
         from .lammps import unsupported
 
@@ -484,7 +486,7 @@ _FORCE = {"action": "store_true", "help": "replace an existing output file"}
 
 def _pack_arguments(p: argparse.ArgumentParser) -> None:
     """The arguments of ``granstat pack``."""
-    from .engine import DEPOSITIONS, GASES, PROTOCOLS, PackingParams
+    from .params import DEPOSITIONS, GASES, PROTOCOLS, PackingParams
 
     defaults = PackingParams()
     p.description = ("Generate static packings (Sec. II-A of the paper) into a granstat.packings file.\n"

@@ -21,7 +21,7 @@ Structures
   and the velocities they get when they are released (the ``feed`` deposition,
   :mod:`granstat.engine`).
 * :class:`KernelSettings` -- every scalar the loop reads, derived from
-  :class:`granstat.engine.PackingParams` by :func:`granstat.engine.kernel_settings`.
+  :class:`granstat.params.PackingParams` by :func:`granstat.engine.kernel_settings`.
 * :data:`KERNEL_STATE` -- ``dt``, FIRE's ``alpha``, the last static measures, the step and phase
   counters, and ``mid_step`` (an overflow of the Verlet list returned between drift and force).
 

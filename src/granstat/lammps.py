@@ -18,7 +18,7 @@ state through :func:`granstat.importers.import_lammps`:
   are set through the density (LAMMPS' read_data takes it per sphere volume,
   also in 2D) so that ``m = (2 r)^3`` as in granstat;
 * damped MD (the paper's protocol, ``md``) with the time step of
-  :attr:`granstat.engine.PackingParams.dt`, checked every ``check_every``
+  :attr:`granstat.params.PackingParams.dt`, checked every ``check_every``
   steps: kinetic energy per particle below ``ke_tol`` and ``max_i |F_i| /
   (m_i g)`` below ``force_tol``, at ``hold_checks`` consecutive checks;
 * optional friction (``friction = mu``): a history-dependent tangential force

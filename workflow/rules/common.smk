@@ -77,7 +77,7 @@ def _check_config(cfg):
 
 
 def packing_params(ensemble, cfg=None):
-    """Keyword arguments of granstat.engine.PackingParams for one generated ensemble
+    """Keyword arguments of granstat.params.PackingParams for one generated ensemble
     (LAMMPS runs the paper's damped MD: protocol 'md')."""
     cfg = cfg or config
     ens = cfg["ensembles"][ensemble]

@@ -49,7 +49,7 @@ properties:
       lammps: {type: string, description: an ensemble made by LAMMPS}
   engine:
     type: object
-    description: overrides of granstat.engine.PackingParams for every ensemble
+    description: overrides of granstat.params.PackingParams for every ensemble
     additionalProperties: false
     properties:
       damping_ratio: {type: number, minimum: 0, description: "damping ratio of a mean particle's wall contact (optional; default 0.2)"}

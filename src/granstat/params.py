@@ -1,0 +1,217 @@
+"""Parameters of an ensemble of packings: :class:`PackingParams` (Sec. II-A of Snoeijer et
+al., PRE 70, 011301 (2004)), validated on construction, and the names of the protocols, gases and
+depositions.
+
+The physics they parametrise is documented in :mod:`granstat.engine`, which makes the packings
+(and re-exports these names); units are those of :mod:`granstat.units`.  This module loads
+neither numba nor the engine, so that a command line can check its parameters at once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+PROTOCOLS = ("md", "fire")
+GASES = ("lattice", "random")
+DEPOSITIONS = ("fall", "feed")
+
+
+@dataclass(frozen=True)
+class PackingParams:
+    """Parameters of one ensemble of packings (Sec. II-A).
+
+    All lengths in mean diameters, times in ``sqrt(d/g)``, energies in ``m g d``.
+    """
+
+    n: int = 1180
+    """Number of particles."""
+    r_min: float = 0.4
+    """Smallest radius; radii are uniform in ``[r_min, r_max]``."""
+    r_max: float = 0.6
+    width: float = 24.0
+    """Period of the box in ``x``."""
+    deformation: float = 1e-3
+    """Overlap / d of a mean particle resting on the wall under its own weight."""
+    protocol: str = "fire"
+    """``"md"`` (damped MD until static, the paper's) or ``"fire"``."""
+    damping_ratio: float = 0.2
+    """Damping ratio of a mean particle's wall contact (sets ``A``)."""
+    floor_damping: float = 0.0
+    """Tangential damping of the floor contact, in units of its normal damping: the force
+    ``-k_n delta^{1/2} (floor_damping A) v_x`` (zero at rest, so it changes no static state; it
+    removes the zero mode of a grain sliding on the frictionless floor, which can keep ``md``
+    from ever reaching ``ke_tol``).  Acts in MD only, like the normal damping."""
+    steps_per_collision: float = 8.0
+    """Time steps per Hertz collision time of the stiffest impact.  The integration error of a
+    collision is that of its restitution coefficient (the damping acts on half-step velocities and
+    the contact opens and closes between steps): at 8 the restitution of every pair of radii at
+    impact speeds 0.3--37 lies within 7.5 % of its ``dt -> 0`` limit (5 % at 13, 3.5 % at 20),
+    far below what would move the contact statistics (``damping_ratio`` 0.05 to 0.6, restitution
+    ~0.6 to ~0.1, does not).  Below ~6.5 a fast collision of two small grains gains energy."""
+    steps_per_static_period: float = 13.0
+    """Time steps per small-oscillation period of the stiffest static contact: the cap
+    :attr:`dt_cap` of the MD step.  A loaded contact oscillates almost harmonically: at 13 steps
+    per period (``omega dt = 0.48``) velocity Verlet follows its converged damped oscillation to
+    within 2.1 % of the initial excess after half and one period, at the damping ratio of the
+    stiffest static contact (~0.8, the damping being proportional to the stiffness) as at 0.2
+    (tested); 6 steps per period blow the stiff one up."""
+    adaptive_dt: bool = True
+    """MD step from the fastest impact the Verlet list allows at each step (see
+    :mod:`granstat.engine`); ``False``: the fixed step ``dt`` of the worst-case impact of the whole fall."""
+    skin: float = 0.3
+    """Verlet-list skin."""
+    fast_skin: float = 2.0
+    """Verlet-list skin of a pair of fast particles (moving faster than a free fall through one
+    diameter at the rebuild: the falling gas), reached through a wider cell scan; it sets how
+    far the gas falls between rebuilds and changes no force (:func:`granstat.kernels.build_neighbors`)."""
+    gas_spacing: float = 3.0
+    """Mean spacing of the initial gas (the lattice spacing of the ``lattice`` gas), in units of
+    ``2 r_max``: with the ``feed`` deposition 3.0 is close to the dilute limit of the contact
+    statistics (README, Preparation)."""
+    gas: str = "random"
+    """Positions of the initial gas: ``"lattice"`` (a jittered square lattice of spacing
+    ``gas_spacing * 2 r_max``) or ``"random"`` (uniform, non-overlapping, in the same box at the
+    same mean density: no columns and no regular rows, which at large ``gas_spacing`` imprint
+    their period on the bottom layer)."""
+    gas_speed: float = 0.5
+    """Standard deviation of each initial velocity component."""
+    deposition: str = "fall"
+    """How the gas reaches the floor: ``"fall"``, all of it falls from rest at once (the deposit
+    is hit at up to ``sqrt(2 g H_gas)``); ``"feed"``, the gas is carried down rigidly at
+    ``feed_speed`` and each grain falls freely from ``feed_height`` above the deposit
+    (:mod:`granstat.engine`, Deposition).  The workflow's paper config uses ``feed``, which has a dilute limit
+    (the fall has none at the bottom); ``fall`` stays the default here because LAMMPS can run it too."""
+    feed_speed: float = 5.0
+    """``feed``: speed at which the gas is carried down (sets the flux, ``feed_speed`` times the gas density)."""
+    feed_height: float = 2.0
+    """``feed``: height above the top of the deposit at which a grain is released."""
+    ke_tol: float = 1e-12
+    """Static criterion: kinetic energy per particle (m g d)."""
+    force_tol: float = 1e-4
+    """Static criterion: max_i |net force on i| / (m_i g)."""
+    hold_checks: int = 3
+    """Consecutive checks at which the static criterion must hold."""
+    check_every: int = 200
+    """Steps between static checks."""
+    settle_ke: float = 1e-2
+    """``fire`` protocol: KE per particle below which the deposit counts as settled and
+    FIRE takes over.  1e-2 gives contact statistics indistinguishable from ``md``
+    (bench/compare_protocols.py) at ~1/20 of the steps."""
+    max_steps: int = 10_000_000
+    """Step cap; a run that is not static by then raises :class:`PackingError`."""
+    fire_alpha0: float = 0.1
+    fire_f_inc: float = 1.1
+    fire_f_dec: float = 0.5
+    fire_f_alpha: float = 0.99
+    fire_n_min: int = 5
+    fire_dt_min_fraction: float = 0.02
+    """FIRE's smallest step, as a fraction of the MD step (FIRE 2.0's 0.02)."""
+
+    def __post_init__(self) -> None:
+        def bad(key: str, why: str) -> None:
+            raise ValueError(f"invalid packing parameter {key!r}: {why}")
+
+        if not isinstance(self.n, (int, np.integer)) or self.n <= 0:
+            bad("n", f"must be a positive integer, got {self.n!r}")
+        if not self.r_min > 0:
+            bad("r_min", f"must be > 0, got {self.r_min!r}")
+        if not self.r_max >= self.r_min:
+            bad("r_min", f"r_min={self.r_min} exceeds r_max={self.r_max}")
+        if self.gas not in GASES:
+            bad("gas", f"unknown initial gas {self.gas!r}; choose one of {GASES}")
+        if self.deposition not in DEPOSITIONS:
+            bad("deposition", f"unknown deposition {self.deposition!r}; choose one of {DEPOSITIONS}")
+        if self.protocol not in PROTOCOLS:
+            bad("protocol", f"unknown protocol {self.protocol!r}; choose one of {PROTOCOLS}")
+        if not self.deformation > 0 or self.deformation > 0.05:
+            bad("deformation", f"must be in (0, 0.05], got {self.deformation!r}")
+        if not self.skin > 0:
+            bad("skin", f"must be > 0, got {self.skin!r}")
+        if not self.fast_skin >= self.skin:
+            bad("fast_skin", f"must be >= skin = {self.skin!r}, got {self.fast_skin!r}")
+        min_width = 3.0 * (2.0 * self.r_max + self.skin)
+        if not self.width >= min_width:
+            bad("width", f"must be at least 3 cells = {min_width:.3g} for r_max={self.r_max}, got {self.width!r}")
+        if not self.gas_spacing >= 1.0:
+            bad("gas_spacing", f"must be >= 1 (no initial overlaps), got {self.gas_spacing!r}")
+        for key in ("damping_ratio", "gas_speed", "floor_damping", "feed_height"):
+            if not getattr(self, key) >= 0:
+                bad(key, f"must be >= 0, got {getattr(self, key)!r}")
+        for key in ("ke_tol", "force_tol", "settle_ke", "steps_per_collision", "steps_per_static_period",
+                    "feed_speed"):
+            if not getattr(self, key) > 0:
+                bad(key, f"must be > 0, got {getattr(self, key)!r}")
+        for key in ("hold_checks", "check_every", "max_steps", "fire_n_min"):
+            if int(getattr(self, key)) < 1:
+                bad(key, f"must be >= 1, got {getattr(self, key)!r}")
+
+    # Derived quantities -------------------------------------------------
+    # (granstat.units holds numba ufuncs: imported on the first derived quantity, so that making
+    # and checking parameters, as the command line does before any work, does not load numba)
+    @property
+    def e_star(self) -> float:
+        """Contact modulus ``E*`` (:func:`granstat.units.effective_modulus`)."""
+        from . import units
+
+        return units.effective_modulus(self.deformation)
+
+    @property
+    def damping_time(self) -> float:
+        """Viscoelastic time constant ``A`` of the force law."""
+        omega_ref = math.sqrt(1.5 / self.deformation)
+        return 3.0 * self.damping_ratio / omega_ref
+
+    @property
+    def gas_columns(self) -> int:
+        return max(1, int(self.width // (2.0 * self.r_max * self.gas_spacing)))
+
+    @property
+    def gas_height(self) -> float:
+        a = 2.0 * self.r_max * self.gas_spacing
+        rows = -(-self.n // self.gas_columns)
+        return rows * a + self.r_max
+
+    def _stiffest_static_period(self) -> float:
+        from . import units
+
+        m_min = float(units.mass_of_radius(self.r_min))
+        r_eff = self.r_min / 2.0
+        f_static = 4.0 * self.n / self.width  # ~4x the mean weight on a bottom grain
+        delta = (f_static / units.hertz_prefactor(self.e_star, r_eff)) ** (2.0 / 3.0)
+        return units.hertz_period(m_min / 2.0, r_eff, self.e_star, delta)
+
+    def collision_step(self, v_impact: float) -> float:
+        """``t_c / steps_per_collision`` for two ``r_min`` grains meeting at ``v_impact``."""
+        from . import units
+
+        m_min = float(units.mass_of_radius(self.r_min))
+        t_c = units.hertz_collision_time(m_min / 2.0, self.r_min / 2.0, self.e_star, v_impact)
+        return t_c / self.steps_per_collision
+
+    @property
+    def dt_cap(self) -> float:
+        """Largest MD step: the stiffest static contact's period over ``steps_per_static_period``."""
+        return self._stiffest_static_period() / self.steps_per_static_period
+
+    @property
+    def dt(self) -> float:
+        """The fixed MD time step, for the worst-case impact of the fall (:mod:`granstat.engine`)."""
+        from . import units
+
+        if self.deposition == "feed":  # released feed_height above the deposit, into a gap of it
+            v_impact = math.sqrt(self.feed_speed**2 + 2.0 * units.GRAVITY * (self.feed_height + 2.0))
+        else:
+            v_impact = math.sqrt(2.0 * units.GRAVITY * self.gas_height)
+        return min(self.collision_step(v_impact), self.dt_cap)
+
+    @property
+    def fire_dt_max(self) -> float:
+        """FIRE's maximum step: 1/10 of the stiffest static contact's period."""
+        return self._stiffest_static_period() / 10.0
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
