@@ -13,7 +13,8 @@ Prints, on one thread:
     particle falls faster than sqrt(2 g d)), the settling (MD after it) and FIRE, and of the wall
     time, also scaled to the reference machine with LAMMPS as the yardstick (LAMMPS on one fixed
     state, :data:`YARDSTICK`; the speed of a shared virtual machine drifts by 30-40 % from day to
-    day).
+    day, and by up to 20 % within minutes, so the yardstick is run again after every
+    :data:`YARDSTICK_EVERY` packings and each packing is scaled by the yardstick run next to it).
 
 Usage: python bench/engine.py [SEEDS] [MD_SEEDS] [key=value ...]
 (``key=value`` override granstat.params.PackingParams, e.g. ``adaptive_dt=0 gas_spacing=1.25``;
@@ -43,6 +44,9 @@ were set, on :data:`YARDSTICK`: the first 20000 steps of the falling gas of gran
 preparation (a lattice gas at spacing 1.25), timed with LAMMPS' start-up included, as then (LAMMPS measured
 8.3e6 and 1.14e7 here on two days)."""
 YARDSTICK = dict(gas="lattice", gas_spacing=1.25, adaptive_dt=False, deposition="fall")
+
+YARDSTICK_EVERY = 2
+"""Packings timed between two runs of the yardstick."""
 
 THROUGHPUT_STEPS = 20000
 REPEATS = 3
@@ -100,8 +104,12 @@ def lammps_throughput(lmp: str, params: PackingParams, state, steps: int = THROU
     return len(r) * steps / elapsed
 
 
-def packings(params: PackingParams, seeds: int) -> dict[str, float]:
-    rows, times, failed = [], [], 0
+def packings(params: PackingParams, seeds: int, yardstick=None) -> dict[str, float]:
+    """Medians over ``seeds`` packings of the steps and the wall time; with ``yardstick`` (a
+    function returning LAMMPS' particle-steps/s on :data:`YARDSTICK`), run after every
+    :data:`YARDSTICK_EVERY` packings, also the median of each packing's wall time scaled by the
+    yardstick run right after it (``scaled``) and the yardstick runs themselves."""
+    rows, times, failed, pending, scaled, sticks = [], [], 0, [], [], []
     for s in range(seeds):
         t0 = time.perf_counter()
         try:
@@ -111,11 +119,17 @@ def packings(params: PackingParams, seeds: int) -> dict[str, float]:
             failed += 1
             continue
         times.append(time.perf_counter() - t0)
+        pending.append(times[-1])
         a = pk.attrs
         rows.append((a["steps"], a["fall_steps"], a["steps"] - a["fire_steps"] - a["fall_steps"], a["fire_steps"]))
+        if yardstick and (len(pending) == YARDSTICK_EVERY or s == seeds - 1):
+            sticks.append(yardstick())
+            scaled += [t * sticks[-1] / LAMMPS_REFERENCE for t in pending]
+            pending = []
     med = np.median(np.array(rows), axis=0) if rows else np.full(4, np.nan)
     return dict(steps=med[0], fall=med[1], settle=med[2], fire=med[3],
-                wall=float(np.median(times)) if times else np.nan, failed=failed)
+                wall=float(np.median(times)) if times else np.nan, failed=failed,
+                scaled=float(np.median(scaled)) if scaled else np.nan, yardsticks=sticks)
 
 
 def parse_overrides(items: list[str]) -> dict:
@@ -148,8 +162,12 @@ def main() -> None:
     yardstick = None
     if lmp:
         ref = paper_params(YARDSTICK)
-        yardstick = lammps_throughput(lmp, ref, initial_gas(ref, np.random.default_rng(1)), subtract_start_up=False)
-        print(f"yardstick: LAMMPS {yardstick:.3g} particle-steps/s on the falling lattice gas of spacing 1.25 "
+        ref_state = initial_gas(ref, np.random.default_rng(1))
+
+        def yardstick() -> float:
+            return lammps_throughput(lmp, ref, ref_state, subtract_start_up=False)
+
+        print(f"yardstick: LAMMPS {yardstick():.3g} particle-steps/s on the falling lattice gas of spacing 1.25 "
               f"(the reference machine: {LAMMPS_REFERENCE:.2g})", flush=True)
     else:
         print("LAMMPS not installed (apt-get install lammps): no yardstick")
@@ -170,12 +188,13 @@ def main() -> None:
     for protocol, n in (("fire", seeds), ("md", md_seeds)):
         if n == 0:
             continue
-        r = packings(PackingParams(**{**params.to_dict(), "protocol": protocol}), n)
+        r = packings(PackingParams(**{**params.to_dict(), "protocol": protocol}), n, yardstick)
         print(f"protocol {protocol:>4}: median {r['steps']:.0f} steps (deposit {r['fall']:.0f}, settle {r['settle']:.0f}, "
               f"FIRE {r['fire']:.0f}), {r['wall']:.2f} s per static packing ({n - r['failed']}/{n} static)", flush=True)
         if yardstick:
-            print(f"    scaled to the reference machine (the yardstick at {LAMMPS_REFERENCE:.2g}): "
-                  f"{r['wall'] * yardstick / LAMMPS_REFERENCE:.2f} s", flush=True)
+            print(f"    scaled to the reference machine (the yardstick at {LAMMPS_REFERENCE:.2g}; each packing by the "
+                  f"yardstick run after it, {', '.join(f'{y:.3g}' for y in r['yardsticks'])}): "
+                  f"{r['scaled']:.2f} s", flush=True)
 
 
 if __name__ == "__main__":
