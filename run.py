@@ -63,7 +63,10 @@ def main() -> int:
         scripts = sorted((ROOT / "bench").glob("*.py"))
         for s in scripts:
             print(f"== {s.name}", flush=True)
-            subprocess.run([str(BIN / "python"), str(s), *extra], cwd=ROOT, env=env, check=True)
+            rc = subprocess.call([str(BIN / "python"), str(s), *extra], cwd=ROOT, env=env)
+            if rc:
+                print(f"run.py bench: bench/{s.name} failed (exit status {rc})", file=sys.stderr)
+                return rc
         return 0
     return subprocess.call(cmd, cwd=ROOT, env=env)
 

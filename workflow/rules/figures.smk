@@ -38,6 +38,8 @@ for _rule, (_name, _inputs) in FIGURES.items():
             example_realization=config["figures"]["example_realization"],
         log:
             f"results/logs/figures/{_rule}.log",
+        benchmark:
+            f"results/benchmarks/figures/{_rule}.tsv",
         localrule: True
         conda:
             CONDA_ENV

@@ -10,6 +10,8 @@ rule measure:
         analysis=lambda w: analysis_config(w.ensemble),
     log:
         "results/logs/measure/{ensemble}/batch{batch}.log",
+    benchmark:
+        "results/benchmarks/measure/{ensemble}/batch{batch}.tsv",
     resources:
         runtime=10,
         mem_mb=1000,
@@ -26,6 +28,8 @@ rule aggregate:
         "results/measure/{ensemble}.h5",
     log:
         "results/logs/aggregate/{ensemble}.log",
+    benchmark:
+        "results/benchmarks/aggregate/{ensemble}.tsv",
     resources:
         runtime=10,
         mem_mb=2000,

@@ -9,6 +9,8 @@ rule qmodel:
         seed=config["qmodel"]["seed"],
     log:
         "results/logs/qmodel/{run}.log",
+    benchmark:
+        "results/benchmarks/qmodel/{run}.tsv",
     threads: 2
     resources:
         runtime=30,

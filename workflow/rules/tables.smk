@@ -26,6 +26,8 @@ rule table1:
         table="table1",
     log:
         "results/logs/tables/table1.log",
+    benchmark:
+        "results/benchmarks/tables/table1.tsv",
     localrule: True
     conda:
         CONDA_ENV
@@ -43,6 +45,8 @@ rule table2:
         table="table2",
     log:
         "results/logs/tables/table2.log",
+    benchmark:
+        "results/benchmarks/tables/table2.tsv",
     localrule: True
     conda:
         CONDA_ENV
@@ -66,6 +70,8 @@ rule comparison:
         table="comparison",
     log:
         "results/logs/tables/comparison.log",
+    benchmark:
+        "results/benchmarks/tables/comparison.tsv",
     localrule: True
     conda:
         CONDA_ENV
@@ -84,6 +90,8 @@ rule analysis_tables:
         table="analysis_tables",
     log:
         "results/logs/tables/analysis_tables.log",
+    benchmark:
+        "results/benchmarks/tables/analysis_tables.tsv",
     localrule: True
     conda:
         CONDA_ENV
@@ -102,6 +110,8 @@ rule depth_profiles:
         table="depth_profiles",
     log:
         "results/logs/tables/depth_profiles.log",
+    benchmark:
+        "results/benchmarks/tables/depth_profiles.tsv",
     localrule: True
     conda:
         CONDA_ENV
@@ -126,6 +136,8 @@ rule sensitivity:
         table="sensitivity",
     log:
         "results/logs/tables/sensitivity.log",
+    benchmark:
+        "results/benchmarks/tables/sensitivity.tsv",
     localrule: True
     conda:
         CONDA_ENV
@@ -154,6 +166,8 @@ if "hard_particles" in config:
             table="hard_particles",
         log:
             "results/logs/tables/hard_particles.log",
+        benchmark:
+            "results/benchmarks/tables/hard_particles.tsv",
         localrule: True
         conda:
             CONDA_ENV
@@ -184,6 +198,8 @@ if "crosscheck" in config:
             table="crosscheck",
         log:
             "results/logs/tables/crosscheck.log",
+        benchmark:
+            "results/benchmarks/tables/crosscheck.tsv",
         localrule: True
         conda:
             CONDA_ENV
