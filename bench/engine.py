@@ -104,8 +104,15 @@ def lammps_throughput(lmp: str, params: PackingParams, state, steps: int = THROU
     return len(r) * steps / elapsed
 
 
-def packings(params: PackingParams, seeds: int, yardstick=None) -> dict[str, float]:
-    """Medians over ``seeds`` packings of the steps and the wall time; with ``yardstick`` (a
+def yardstick(lmp: str) -> float:
+    """LAMMPS' particle-steps/s on :data:`YARDSTICK`, its start-up included (as
+    :data:`LAMMPS_REFERENCE` was measured)."""
+    ref = paper_params(YARDSTICK)
+    return lammps_throughput(lmp, ref, initial_gas(ref, np.random.default_rng(1)), subtract_start_up=False)
+
+
+def packings(params: PackingParams, seeds: int, stick=None) -> dict[str, float]:
+    """Medians over ``seeds`` packings of the steps and the wall time; with ``stick`` (a
     function returning LAMMPS' particle-steps/s on :data:`YARDSTICK`), run after every
     :data:`YARDSTICK_EVERY` packings, also the median of each packing's wall time scaled by the
     yardstick run right after it (``scaled``) and the yardstick runs themselves."""
@@ -122,8 +129,8 @@ def packings(params: PackingParams, seeds: int, yardstick=None) -> dict[str, flo
         pending.append(times[-1])
         a = pk.attrs
         rows.append((a["steps"], a["fall_steps"], a["steps"] - a["fire_steps"] - a["fall_steps"], a["fire_steps"]))
-        if yardstick and (len(pending) == YARDSTICK_EVERY or s == seeds - 1):
-            sticks.append(yardstick())
+        if stick and (len(pending) == YARDSTICK_EVERY or s == seeds - 1):
+            sticks.append(stick())
             scaled += [t * sticks[-1] / LAMMPS_REFERENCE for t in pending]
             pending = []
     med = np.median(np.array(rows), axis=0) if rows else np.full(4, np.nan)
@@ -159,15 +166,12 @@ def main() -> None:
           f"{params.dt_cap:.4g}), FIRE dt_max={params.fire_dt_max:.4g}")
     print(f"numba compile time (no cache): {compile_time():.1f} s")
     lmp = shutil.which("lmp") or shutil.which("lmp_serial")
-    yardstick = None
+    stick = None
     if lmp:
-        ref = paper_params(YARDSTICK)
-        ref_state = initial_gas(ref, np.random.default_rng(1))
+        def stick() -> float:
+            return yardstick(lmp)
 
-        def yardstick() -> float:
-            return lammps_throughput(lmp, ref, ref_state, subtract_start_up=False)
-
-        print(f"yardstick: LAMMPS {yardstick():.3g} particle-steps/s on the falling lattice gas of spacing 1.25 "
+        print(f"yardstick: LAMMPS {stick():.3g} particle-steps/s on the falling lattice gas of spacing 1.25 "
               f"(the reference machine: {LAMMPS_REFERENCE:.2g})", flush=True)
     else:
         print("LAMMPS not installed (apt-get install lammps): no yardstick")
@@ -188,10 +192,10 @@ def main() -> None:
     for protocol, n in (("fire", seeds), ("md", md_seeds)):
         if n == 0:
             continue
-        r = packings(PackingParams(**{**params.to_dict(), "protocol": protocol}), n, yardstick)
+        r = packings(PackingParams(**{**params.to_dict(), "protocol": protocol}), n, stick)
         print(f"protocol {protocol:>4}: median {r['steps']:.0f} steps (deposit {r['fall']:.0f}, settle {r['settle']:.0f}, "
               f"FIRE {r['fire']:.0f}), {r['wall']:.2f} s per static packing ({n - r['failed']}/{n} static)", flush=True)
-        if yardstick:
+        if stick:
             print(f"    scaled to the reference machine (the yardstick at {LAMMPS_REFERENCE:.2g}; each packing by the "
                   f"yardstick run after it, {', '.join(f'{y:.3g}' for y in r['yardsticks'])}): "
                   f"{r['scaled']:.2f} s", flush=True)
