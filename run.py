@@ -4,10 +4,11 @@
     python3 run.py paper      # create .venv if needed, then the paper-scale `snakemake all`
     python3 run.py test       # create .venv if needed, then the test suite (pytest)
     python3 run.py ci         # the small CI configuration of the workflow
-    python3 run.py bench      # the benchmarks in bench/
+    python3 run.py bench      # every benchmark in bench/, with its defaults
+    python3 run.py bench engine 8 0   # one benchmark (bench/engine.py) with its arguments
     python3 run.py setup      # only the set-up: .venv with granstat (then .venv/bin/granstat)
 
-Extra arguments are passed on (to snakemake or pytest).
+Extra arguments are passed on (to snakemake, pytest, or the one benchmark named).
 """
 
 import os
@@ -60,12 +61,16 @@ def main() -> int:
     elif task == "test":
         cmd = [str(BIN / "python"), "-m", "pytest", *extra]
     else:
-        scripts = sorted((ROOT / "bench").glob("*.py"))
-        for s in scripts:
-            print(f"== {s.name}", flush=True)
-            rc = subprocess.call([str(BIN / "python"), str(s), *extra], cwd=ROOT, env=env)
+        scripts = {s.stem: s for s in sorted((ROOT / "bench").glob("*.py"))}
+        if extra and extra[0] not in scripts:
+            print(f"run.py bench: no benchmark {extra[0]!r}; choose one of {', '.join(scripts)}", file=sys.stderr)
+            return 2
+        runs = [(scripts[extra[0]], extra[1:])] if extra else [(s, []) for s in scripts.values()]
+        for script, args in runs:
+            print(f"== {script.name}", flush=True)
+            rc = subprocess.call([str(BIN / "python"), str(script), *args], cwd=ROOT, env=env)
             if rc:
-                print(f"run.py bench: bench/{s.name} failed (exit status {rc})", file=sys.stderr)
+                print(f"run.py bench: bench/{script.name} failed (exit status {rc})", file=sys.stderr)
                 return rc
         return 0
     return subprocess.call(cmd, cwd=ROOT, env=env)
