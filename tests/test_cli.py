@@ -214,6 +214,27 @@ def test_a_command_line_loads_only_its_own_command(tmp_path):
     assert _reported(PackingError("not static")) and _reported(OSError()) and not _reported(KeyError("bug"))
 
 
+def test_run_py_bench_runs_the_named_benchmark_with_its_arguments_and_names_a_missing_one(monkeypatch, capfd):
+    """``run.py bench NAME ARGS`` (its set-up left out: this interpreter is the venv's)."""
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("run_py", Path(__file__).resolve().parents[1] / "run.py")
+    run_py = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(run_py)
+    monkeypatch.setattr(run_py, "ensure_venv", lambda: None)
+    monkeypatch.setattr(run_py, "BIN", Path(sys.executable).parent)
+    monkeypatch.setattr(sys, "argv", ["run.py", "bench", "frobnicate"])
+    assert run_py.main() == 2
+    err = capfd.readouterr().err
+    assert err.count("\n") == 1 and "'frobnicate'" in err and "engine" in err and "workflow" in err, err
+    monkeypatch.setattr(sys, "argv", ["run.py", "bench", "workflow", "no-such-dir"])
+    assert run_py.main() == 1
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "no-such-dir/benchmarks: no such directory" in err, err
+    assert "run.py bench: bench/workflow.py failed (exit status 1)" in err
+
+
 def test_wall_forces_reads_headerless_and_decimal_comma_files(tmp_path):
     rng = np.random.default_rng(1)
     forces = 1.0 + rng.gamma(2.0, 1.0, 2000)

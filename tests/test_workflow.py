@@ -32,6 +32,22 @@ def test_every_named_output_exists(ci_run):
     assert not list((ci_run / "results").rglob("*.tmp*")), "temporary files left behind"
 
 
+def test_bench_workflow_sums_a_benchmark_of_every_job(ci_run):
+    """Every job writes a benchmark file (one per log), and bench/workflow.py sums them per rule."""
+    import subprocess
+    import sys
+
+    logs = [p for p in (ci_run / "results/logs").rglob("*.log")]
+    res = subprocess.run([sys.executable, str(ROOT / "bench/workflow.py"), str(ci_run / "results")],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    head, *rules = res.stdout.splitlines()
+    assert head.startswith(f"{ci_run / 'results'}: {len(logs)} jobs, ")
+    listed = {line.split()[0] for line in rules if not line.startswith("    ")}
+    assert listed == {p.relative_to(ci_run / "results/logs").parts[0] for p in logs}
+    assert {"pack", "measure", "aggregate", "qmodel", "figures", "tables"} <= listed
+
+
 def test_comparison_table_is_complete_and_finite(ci_run):
     df = pd.read_csv(ci_run / "results/tables/paper_comparison.csv")
     paper = yaml.safe_load(open(ROOT / "config/paper_values.yaml"))["values"]
