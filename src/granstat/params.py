@@ -102,7 +102,7 @@ class PackingParams:
     FIRE takes over.  1e-2 gives contact statistics indistinguishable from ``md``
     (bench/compare_protocols.py) at ~1/20 of the steps."""
     max_steps: int = 10_000_000
-    """Step cap; a run that is not static by then raises :class:`PackingError`."""
+    """Step cap; a run that is not static by then raises :class:`granstat.engine.PackingError`."""
     fire_alpha0: float = 0.1
     fire_f_inc: float = 1.1
     fire_f_dec: float = 0.5
