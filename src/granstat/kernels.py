@@ -763,6 +763,14 @@ def _bottom_up(feed):
     return True
 
 
+@numba.njit(inline="always")
+def _raised_level(level, top, touched, v2, rest2):
+    """The level the top ``top`` of a free grain raises the release level to: its own if the grain
+    is at rest on the deposit (touched, squared speed ``v2`` below ``rest2``) and above ``level``
+    (without a branch)."""
+    return top if touched & (v2 < rest2) & (top > level) else level
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _next_carried(carried, i):
     """The lowest index ``>= i`` of a carried grain (N if none)."""
@@ -975,10 +983,8 @@ def run(g, nb, s, state, feed):
             # deposit raises the release level (a maximum: the same in any order)
             level = st.release_level - s.feed_height
             for i in range(min(first_carried, n_live)):  # free grains: none below it is carried
-                top = z[i] + r[i]
                 touched = (fx[i] != 0.0) | (fz[i] != -m[i] * _GRAVITY)
-                at_rest = touched & (vx[i] * vx[i] + vz[i] * vz[i] < rest2)
-                level = top if at_rest & (top > level) else level
+                level = _raised_level(level, z[i] + r[i], touched, vx[i] * vx[i] + vz[i] * vz[i], rest2)
             for i in range(first_carried, n_live):
                 touched = (fx[i] != 0.0) | (fz[i] != -m[i] * _GRAVITY)
                 if carried[i]:
@@ -990,9 +996,7 @@ def run(g, nb, s, state, feed):
                         if _was_rigid(z[i], carried_above, s):
                             released_rigid = True
                 else:
-                    top = z[i] + r[i]
-                    at_rest = touched & (vx[i] * vx[i] + vz[i] * vz[i] < rest2)
-                    level = top if at_rest & (top > level) else level
+                    level = _raised_level(level, z[i] + r[i], touched, vx[i] * vx[i] + vz[i] * vz[i], rest2)
             st.release_level = level + s.feed_height
             n_kick = n_live
         for i in range(n_kick):
