@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -36,7 +35,7 @@ import numpy as np
 from compare_protocols import load_ensembles
 
 from granstat.engine import PackingError, PackingParams, initial_gas, make_packing, simulate
-from granstat.lammps import deck_header, write_data
+from granstat.lammps import deck_header, find_lmp, write_data
 
 LAMMPS_REFERENCE = 1.1e7
 """LAMMPS particle-steps/s on one core of the reference machine on which the performance targets
@@ -104,6 +103,14 @@ def lammps_throughput(lmp: str, params: PackingParams, state, steps: int = THROU
     return len(r) * steps / elapsed
 
 
+def lammps_executable() -> str | None:
+    """The LAMMPS granstat runs (:func:`granstat.lammps.find_lmp`), or ``None`` if there is none."""
+    try:
+        return find_lmp()
+    except PackingError:
+        return None
+
+
 def yardstick(lmp: str) -> float:
     """LAMMPS' particle-steps/s on :data:`YARDSTICK`, its start-up included (as
     :data:`LAMMPS_REFERENCE` was measured)."""
@@ -165,7 +172,7 @@ def main() -> None:
           f"{params.gas_spacing}, deposition {params.deposition}, fixed dt of the fall={fall.dt:.4g}, adaptive dt: {params.adaptive_dt} (cap "
           f"{params.dt_cap:.4g}), FIRE dt_max={params.fire_dt_max:.4g}")
     print(f"numba compile time (no cache): {compile_time():.1f} s")
-    lmp = shutil.which("lmp") or shutil.which("lmp_serial")
+    lmp = lammps_executable()
     stick = None
     if lmp:
         def stick() -> float:

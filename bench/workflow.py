@@ -19,7 +19,6 @@ has not happened yet is only reported; ``--run`` makes ``results``)
 from __future__ import annotations
 
 import os
-import shutil
 import statistics
 import subprocess
 import sys
@@ -63,13 +62,13 @@ def summary(results: Path) -> None:
 
 def timed_run(results: Path) -> None:
     """The paper-scale run into ``results`` (which must not exist), bracketed by the yardstick."""
-    from engine import LAMMPS_REFERENCE, yardstick
+    from engine import LAMMPS_REFERENCE, lammps_executable, yardstick
 
     if results.resolve() != (ROOT / "results").resolve():
         raise SystemExit("bench/workflow.py: --run makes the workflow's own results directory; give no RESULTS_DIR")
     if results.exists():
         raise SystemExit(f"bench/workflow.py: {results} exists: move it away first (a timed run starts from nothing)")
-    lmp = shutil.which("lmp") or shutil.which("lmp_serial")
+    lmp = lammps_executable()
     if not lmp:
         print("LAMMPS not installed (apt-get install lammps): the run is not scaled", flush=True)
     sticks = [yardstick(lmp) for _ in range(YARDSTICK_RUNS)] if lmp else []
