@@ -6,7 +6,7 @@ import pytest
 
 from granstat import units
 from granstat.analysis import AnalysisConfig, ContactNetwork
-from granstat.engine import Packing
+from granstat.packing import Packing
 from granstat.measurement import EnsembleMeasurement
 from granstat.stats import Histogram, Samples
 from granstat.wallforces import estimate_from_wall_forces
@@ -177,6 +177,30 @@ def test_merge_is_exact(small_packings, tmp_path):
     _assert_same(a, EnsembleMeasurement.load(tmp_path / "a.h5"))
     with pytest.raises(ValueError, match="different analysis configs"):
         a.merge(EnsembleMeasurement(AnalysisConfig(intralayer_angle=30)))
+
+
+def test_the_analysis_loads_no_numba(small_packings, tmp_path):
+    """What a measure job, the workflow's parse and the importers load (:mod:`granstat.packing`,
+    :mod:`granstat.units`, the analysis, the measurement, the file formats, LAMMPS' decks) needs
+    numpy alone, not numba (a second or more per process): a file of packings measured in a fresh
+    interpreter loads neither numba nor the engine, and gives the measurement made here."""
+    import subprocess
+    import sys
+
+    from granstat.io import read_packings, write_packings
+
+    write_packings(tmp_path / "p.h5", list(enumerate(small_packings)))
+    here = EnsembleMeasurement().accumulate(read_packings(tmp_path / "p.h5"))
+    code = ("import sys\nimport granstat.importers, granstat.lammps, granstat.params\n"
+            "from granstat.io import read_packings\nfrom granstat.measurement import EnsembleMeasurement\n"
+            f"EnsembleMeasurement().accumulate(read_packings({str(tmp_path / 'p.h5')!r})).save({str(tmp_path / 'm.h5')!r})\n"
+            "print([m for m in ('numba', 'granstat.engine', 'granstat.kernels', 'granstat.qmodel') if m in sys.modules])")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "[]"
+    there = EnsembleMeasurement.load(tmp_path / "m.h5")
+    assert there.realizations == len(small_packings)
+    _assert_same(here, there)
 
 
 def test_error_of_a_summed_histogram_accounts_for_covarying_groups():

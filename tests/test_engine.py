@@ -18,6 +18,38 @@ def test_effective_modulus_gives_the_stated_deformation():
         assert units.hertz_force(deformation, 0.5, e_star) == pytest.approx(1.0, rel=1e-12)
 
 
+def test_the_kernels_compile_the_contact_geometry_of_units_to_the_same_bits():
+    """The kernels' minimum image, Hertz prefactor and reduced radius are
+    :mod:`granstat.units`' functions compiled by numba: on scalars they give the bits numpy gives
+    on arrays (the analysis' arithmetic), including the ties of the rounding of the image."""
+    import numba
+
+    from granstat import kernels
+
+    rng = np.random.default_rng(2)
+    width = 24.0
+    dx = np.concatenate([rng.uniform(-60, 60, 4000), (np.arange(-5, 6) + 0.5) * width,
+                         np.arange(-5, 6) * width, rng.normal(0.0, 1e-9, 50)])
+    r_i, r_j = rng.uniform(0.4, 0.6, 2000), rng.uniform(0.4, 0.6, 2000)
+    e_star = PackingParams().e_star
+
+    @numba.njit
+    def compiled(dx, width, r_i, r_j, e_star):
+        image, kn, r_eff = np.empty_like(dx), np.empty_like(r_i), np.empty_like(r_i)
+        for k in range(dx.shape[0]):
+            image[k] = kernels.minimum_image(dx[k], width)
+        for k in range(r_i.shape[0]):
+            r_eff[k] = kernels.reduced_radius(r_i[k], r_j[k])
+            kn[k] = kernels.hertz_prefactor(e_star, r_eff[k])
+        return image, kn, r_eff
+
+    image, kn, r_eff = compiled(dx, width, r_i, r_j, e_star)
+    assert np.abs(image).max() <= width / 2
+    for got, want in ((image, units.minimum_image(dx, width)), (r_eff, units.reduced_radius(r_i, r_j)),
+                      (kn, units.hertz_prefactor(e_star, units.reduced_radius(r_i, r_j)))):
+        np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
+
+
 @pytest.mark.parametrize("delta", [1e-4, 3e-3, 2e-2])
 def test_pair_force_is_hertz_law(delta):
     params = PackingParams(n=2, width=10.0)

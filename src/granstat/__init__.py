@@ -6,8 +6,9 @@ Phys. Rev. E 70, 011301 (2004).
 
 Modules
 -------
-units        conventions (d = g = 1, m = (2r)^3, forces in mean weights), Hertz law ufuncs
+units        conventions (d = g = 1, m = (2r)^3, forces in mean weights), the Hertz law; no numba
 params       an ensemble's packing parameters (Sec. II-A), validated; no numba
+packing      a static packing (the record every source gives) and its force balance; no numba
 kernels      numba stepping loop: named settings and state, Status codes
 engine       2D Hertzian packings under gravity (Sec. II-A): physics, preparation, driver
 lammps       LAMMPS as a second engine for the same physics

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import units
-from .engine import Packing
+from .packing import Packing
 
 NC_RULES = ("none", "angle", "topological")
 MAX_NC = 6  # n_c, n_b are clipped at this value in histograms

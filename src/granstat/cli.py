@@ -268,7 +268,7 @@ def parse_range_text(indices: Sequence[int]) -> str:
 def _cmd_inspect(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .engine import net_force_residual
+    from .packing import net_force_residual
     from .io import FormatError, file_parameters, partial_realizations, read_inventory, read_packings, \
         stale_temporaries
 
@@ -692,12 +692,12 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 def _reported(exc: Exception) -> bool:
     """Whether a failure is reported in one line: granstat's own errors, bad values (a
     :class:`granstat.io.FormatError` is one), files that cannot be read or written, and packings
-    that do not come to rest (:class:`granstat.engine.PackingError`; only a command that has
-    imported the engine can raise it, so the test does not import it)."""
+    that do not come to rest (:class:`granstat.packing.PackingError`; only a command that has
+    imported that module can raise it, so the test does not import it)."""
     if isinstance(exc, (CommandError, ValueError, OSError)):
         return True
-    engine = sys.modules.get(f"{__package__}.engine")
-    return engine is not None and isinstance(exc, engine.PackingError)
+    packing = sys.modules.get(f"{__package__}.packing")
+    return packing is not None and isinstance(exc, packing.PackingError)
 
 
 def _one_line(text: str) -> str:

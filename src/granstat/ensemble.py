@@ -54,7 +54,7 @@ def pack_realizations(params: PackingParams, ensemble: str, indices: Sequence[in
                       skip_failed: bool = False) -> Iterator[tuple[int, Packing]]:
     """Generate the packings ``indices`` of ``ensemble``, one at a time, with the
     engine ``make`` (:func:`packing_maker`).  A packing that misses the static
-    criterion raises :class:`~granstat.engine.PackingError`, or, with
+    criterion raises :class:`~granstat.packing.PackingError`, or, with
     ``skip_failed``, is reported through ``progress`` and left out."""
     for index in indices:
         seed = realization_seed(ensemble, index, base_seed)

@@ -1,7 +1,7 @@
 """Packings from any source: LAMMPS dumps and CSV tables -> ``granstat.packings``.
 
 Every importer ends in :func:`assemble_packing`, which turns arrays in the
-source's own units and conventions into a :class:`~granstat.engine.Packing`
+source's own units and conventions into a :class:`~granstat.packing.Packing`
 in granstat's (:mod:`granstat.units`, ``docs/packing-format.md``):
 
 * **Units.** Lengths are divided by ``length_unit`` and forces by
@@ -23,7 +23,7 @@ in granstat's (:mod:`granstat.units`, ``docs/packing-format.md``):
   derived from the force balance: the particles overlapping the floor carry
   the wall force that closes their vertical balance (it must come out >= 0),
   and, on a frictional floor (``friction_floor=True``), the horizontal one.
-* **Static balance.** Every packing is checked (:func:`granstat.engine.net_force_residual`);
+* **Static balance.** Every packing is checked (:func:`granstat.packing.net_force_residual`);
   an unbalanced one is refused (``allow_unbalanced=False``) with its worst
   residual named.  With derived wall forces the vertical balance of the wall
   particles holds by construction; the check then tests every other
@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import units
-from .engine import Packing, net_force_residual
+from .packing import Packing, net_force_residual
 
 SIGN_CONSISTENCY = 0.99
 """Fraction of contacts that must be repulsive under one sign reading."""

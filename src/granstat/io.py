@@ -48,7 +48,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from .engine import Packing
+from .packing import Packing
 
 FORMAT = "granstat.packings"
 FORMAT_VERSION = 2
@@ -74,10 +74,9 @@ def environment() -> dict[str, str]:
     Stored in every HDF5 output (attribute ``environment``), so a different environment is
     visible rather than silent."""
     import platform
+    from importlib.metadata import version as installed  # numba's version without loading numba
 
-    import numba
-
-    return {"python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
+    return {"python": platform.python_version(), "numpy": np.__version__, "numba": installed("numba"),
             "h5py": h5py.__version__, "granstat": version()}
 
 

@@ -43,9 +43,9 @@ index range (a fed gas is indexed bottom-up) that every loop leaves out until th
 so when a frozen grain is brought up to date changes no bit either.
 
 Forces and the time step are documented in :mod:`granstat.engine`; the shared physics (the Hertz
-prefactor, the reduced radius, the periodic minimum image) are the ufuncs of
-:mod:`granstat.units`, which compile into these kernels and are the same functions the analysis
-calls on arrays.  All kernels are compiled without ``fastmath`` and are single-threaded, so a
+prefactor, the reduced radius, the periodic minimum image) are the functions of
+:mod:`granstat.units`, compiled into these kernels from the same source that the analysis runs
+on arrays with numpy (IEEE-rounded operations only: the same bits).  All kernels are compiled without ``fastmath`` and are single-threaded, so a
 trajectory is the same to the last bit on every machine and core count.
 """
 
@@ -59,7 +59,12 @@ import numba
 import numpy as np
 
 from . import units
-from .units import hertz_prefactor, minimum_image, reduced_radius
+
+# the contact geometry of granstat.units, compiled from the same source: the same arithmetic as
+# the analysis uses on arrays
+minimum_image = numba.njit(cache=True, error_model="numpy")(units.minimum_image)
+hertz_prefactor = numba.njit(cache=True, error_model="numpy")(units.hertz_prefactor)
+reduced_radius = numba.njit(cache=True, error_model="numpy")(units.reduced_radius)
 
 
 class Status(enum.IntEnum):

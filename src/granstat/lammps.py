@@ -49,7 +49,8 @@ from pathlib import Path
 import numpy as np
 
 from . import units
-from .engine import Packing, PackingError, PackingParams, initial_gas, net_force_residual
+from .packing import Packing, PackingError, net_force_residual
+from .params import PackingParams
 
 INSTALL_HINT = "LAMMPS is not installed: `apt-get install lammps` (Debian/Ubuntu) provides `lmp`"
 
@@ -151,8 +152,9 @@ timestep {_f(params.dt)}
 
 def write_deck(params: PackingParams, seed: int, workdir: Path, friction: Friction | None = None) -> Path:
     """The data file (the initial gas) and the input deck in ``workdir``; returns the deck."""
-    rng = np.random.default_rng(seed)
-    pos, vel, radius = initial_gas(params, rng)
+    from .engine import initial_gas  # the engine's numba kernels load only when a deck is written
+
+    pos, vel, radius = initial_gas(params, np.random.default_rng(seed))
     write_data(workdir / "gas.data", pos, vel, radius, params, f"granstat initial gas, seed {seed}")
     ke = "(c_ke+c_rot)" if friction is not None and friction.mu > 0 else "c_ke"
     criterion = f"$({ke}/atoms) < {_f(params.ke_tol)} && $(c_fmax) < {_f(params.force_tol)}"

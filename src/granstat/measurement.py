@@ -42,7 +42,7 @@ import numpy as np
 
 from . import units
 from .analysis import MAX_NC, AnalysisConfig, ContactNetwork, slice_rescale
-from .engine import Packing
+from .packing import Packing
 from .io import atomic_output, environment, open_checked
 from .stats import Histogram, Means, Samples
 

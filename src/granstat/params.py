@@ -102,7 +102,7 @@ class PackingParams:
     FIRE takes over.  1e-2 gives contact statistics indistinguishable from ``md``
     (bench/compare_protocols.py) at ~1/20 of the steps."""
     max_steps: int = 10_000_000
-    """Step cap; a run that is not static by then raises :class:`granstat.engine.PackingError`."""
+    """Step cap; a run that is not static by then raises :class:`granstat.packing.PackingError`."""
     fire_alpha0: float = 0.1
     fire_f_inc: float = 1.1
     fire_f_dec: float = 0.5
@@ -150,8 +150,8 @@ class PackingParams:
                 bad(key, f"must be >= 1, got {getattr(self, key)!r}")
 
     # Derived quantities -------------------------------------------------
-    # (granstat.units holds numba ufuncs: imported on the first derived quantity, so that making
-    # and checking parameters, as the command line does before any work, does not load numba)
+    # (granstat.units is imported on the first derived quantity: making and checking parameters,
+    # as the command line does before any work, loads nothing but this module)
     @property
     def e_star(self) -> float:
         """Contact modulus ``E*`` (:func:`granstat.units.effective_modulus`)."""

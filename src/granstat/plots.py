@@ -25,7 +25,7 @@ from matplotlib.patches import Circle, FancyArrowPatch  # noqa: E402
 from . import summary, units  # noqa: E402
 from .analysis import ContactNetwork  # noqa: E402
 from .measurement import EnsembleMeasurement  # noqa: E402
-from .engine import Packing  # noqa: E402
+from .packing import Packing  # noqa: E402
 from .io import atomic_output  # noqa: E402
 from .qmodel import QModelResult  # noqa: E402
 from .theory import q_model_pw  # noqa: E402

@@ -25,9 +25,6 @@ particle (r = 0.5, m g = 1) resting on the wall under its own weight
 
 from __future__ import annotations
 
-import math
-
-import numba
 import numpy as np
 
 GRAVITY: float = 1.0
@@ -37,11 +34,11 @@ MEAN_RADIUS: float = 0.5
 """Radius of the mean particle (the unit of length is its diameter)."""
 
 
-# The shared contact geometry and Hertz prefactor are numba ufuncs: called on arrays by the
-# analysis and the plots, and compiled into the engine's kernels (granstat.kernels) on scalars,
-# so that every module uses the same arithmetic, bit for bit.
+# The shared contact geometry and Hertz prefactor are numpy expressions of IEEE-rounded
+# operations only: called on arrays (and floats) by the analysis and the plots, and compiled from
+# the same source into the engine's kernels on scalars (granstat.kernels), so that every module
+# uses the same arithmetic, bit for bit, and none but the engine needs numba to load.
 
-@numba.vectorize(["float64(float64, float64)"], cache=True)
 def minimum_image(dx: np.ndarray | float, width: float) -> np.ndarray | float:
     """The periodic minimum image of an x separation: ``dx - width round(dx / width)``,
     in ``[-width/2, width/2]`` (the box is periodic in x only)."""
@@ -70,10 +67,9 @@ def effective_modulus(deformation: float) -> float:
     return 1.0 / ((4.0 / 3.0) * np.sqrt(MEAN_RADIUS) * deformation**1.5)
 
 
-@numba.vectorize(["float64(float64, float64)"], cache=True)
 def hertz_prefactor(e_star: float, r_eff: np.ndarray | float) -> np.ndarray | float:
     """``k_n = (4/3) E* sqrt(R_eff)``: the Hertz law reads ``F = k_n delta^{3/2}``."""
-    return (4.0 / 3.0) * e_star * math.sqrt(r_eff)
+    return (4.0 / 3.0) * e_star * np.sqrt(r_eff)
 
 
 def hertz_force(delta: np.ndarray | float, r_eff: np.ndarray | float, e_star: float) -> np.ndarray | float:
@@ -83,7 +79,6 @@ def hertz_force(delta: np.ndarray | float, r_eff: np.ndarray | float, e_star: fl
     return hertz_prefactor(e_star, r_eff) * delta * np.sqrt(delta)
 
 
-@numba.vectorize(["float64(float64, float64)"], cache=True)
 def reduced_radius(r_i: np.ndarray | float, r_j: np.ndarray | float) -> np.ndarray | float:
     """``R_eff = r_i r_j / (r_i + r_j)``."""
     return r_i * r_j / (r_i + r_j)

@@ -29,7 +29,7 @@ def roles(cfg=None):
 def _check_config(cfg):
     """Cross-key checks the JSON schema cannot express; each names the key."""
     from granstat.analysis import AnalysisConfig
-    from granstat.engine import PackingParams
+    from granstat.params import PackingParams
     from granstat.lammps import unsupported as lammps_unsupported
 
     for role, name in roles(cfg).items():

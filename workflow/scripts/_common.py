@@ -8,7 +8,7 @@ import traceback
 @contextlib.contextmanager
 def rule_log(snakemake):
     """Send stderr to the rule's log (and echo errors); turn known errors into one clear line."""
-    from granstat.engine import PackingError
+    from granstat.packing import PackingError
     from granstat.io import FormatError
 
     log_path = snakemake.log[0] if snakemake.log else None
