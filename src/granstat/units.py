@@ -40,9 +40,9 @@ MEAN_RADIUS: float = 0.5
 # uses the same arithmetic, bit for bit, and none but the engine needs numba to load.
 
 def minimum_image(dx: np.ndarray | float, width: float) -> np.ndarray | float:
-    """The periodic minimum image of an x separation: ``dx - width round(dx / width)``,
+    """The periodic minimum image of an x separation: ``dx - width rint(dx / width)`` (ties to even),
     in ``[-width/2, width/2]`` (the box is periodic in x only)."""
-    return dx - width * np.round(dx / width)
+    return dx - width * np.rint(dx / width)
 
 
 def mass_of_radius(radius: np.ndarray | float) -> np.ndarray | float:
