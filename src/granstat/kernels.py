@@ -45,8 +45,9 @@ so when a frozen grain is brought up to date changes no bit either.
 Forces and the time step are documented in :mod:`granstat.engine`; the shared physics (the Hertz
 prefactor, the reduced radius, the periodic minimum image) are the functions of
 :mod:`granstat.units`, compiled into these kernels from the same source that the analysis runs
-on arrays with numpy (IEEE-rounded operations only: the same bits).  All kernels are compiled without ``fastmath`` and are single-threaded, so a
-trajectory is the same to the last bit on every machine and core count.
+on arrays with numpy (IEEE-rounded operations only: the same bits).  All kernels are compiled
+without ``fastmath`` and are single-threaded, so a trajectory is the same to the last bit on
+every machine and core count.
 """
 
 from __future__ import annotations
