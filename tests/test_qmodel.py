@@ -123,3 +123,26 @@ def test_bad_model_parameters():
         QModel(p=1.5)
     with pytest.raises(ValueError, match="three bonds"):
         QModel(lattice="2d", p=0.3)
+
+
+def test_figures_and_tables_read_qmodel_results_without_numba(tmp_path):
+    """The figure and table jobs (:mod:`granstat.plots`, :mod:`granstat.reproduction`) read q-model
+    results through the numpy-only :mod:`granstat.qmodel_result`: in a fresh interpreter a file
+    written here gives the same per-layer averages, and neither numba nor the q-model is loaded."""
+    import subprocess
+    import sys
+
+    from granstat.io import write_qmodel
+
+    res = QModel(lattice="2d3", p=0.3, injection=False).run(layers=20, size=256, seed=3, realizations=2)
+    write_qmodel(tmp_path / "q.h5", res)
+    code = ("import sys\nimport numpy as np\nimport granstat.plots, granstat.reproduction\n"
+            "from granstat.io import read_qmodel\n"
+            f"q = read_qmodel({str(tmp_path / 'q.h5')!r})\n"
+            "np.save(sys.argv[1], np.concatenate([q.w2_mean()[0], q.rho(5), q.p_w(10)]))\n"
+            "print([m for m in ('numba', 'granstat.qmodel', 'granstat.engine') if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "there.npy")], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
+    here = np.concatenate([res.w2_mean()[0], res.rho(5), res.p_w(10)])
+    np.testing.assert_array_equal(np.load(tmp_path / "there.npy"), here)

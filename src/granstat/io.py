@@ -350,7 +350,7 @@ _QMODEL_ARRAYS = ("w_edges", "qw_edges", "w_hist", "qw_hist", "w2", "qw2", "tota
 
 
 def write_qmodel(path: str | os.PathLike, result) -> None:
-    """Write a :class:`~granstat.qmodel.QModelResult` to HDF5 (``.h5``) or, for
+    """Write a :class:`~granstat.qmodel_result.QModelResult` to HDF5 (``.h5``) or, for
     ``.csv``, its per-layer table (depth, <w^2> and error, <(qw)^2>, rho_k).
     Both carry every parameter of the run, the seed included: HDF5 in the
     ``model`` attribute (JSON), CSV as ``# key = value`` lines at its head."""
@@ -386,7 +386,7 @@ def write_qmodel(path: str | os.PathLike, result) -> None:
 
 def read_qmodel(path: str | os.PathLike):
     """Read a q-model HDF5 file written by :func:`write_qmodel`."""
-    from .qmodel import QModelResult
+    from .qmodel_result import QModelResult
 
     with open_checked(path, "granstat.qmodel") as f:
         m = json.loads(f.attrs["model"])

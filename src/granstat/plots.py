@@ -27,7 +27,7 @@ from .analysis import ContactNetwork  # noqa: E402
 from .measurement import EnsembleMeasurement  # noqa: E402
 from .packing import Packing  # noqa: E402
 from .io import atomic_output  # noqa: E402
-from .qmodel import QModelResult  # noqa: E402
+from .qmodel_result import QModelResult  # noqa: E402
 from .theory import q_model_pw  # noqa: E402
 
 BULK = dict(marker="o", mfc="none", mec="k", color="k", ls="none", ms=4, label="bulk")

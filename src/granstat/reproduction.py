@@ -15,7 +15,7 @@ import pandas as pd
 
 from . import summary, theory
 from .measurement import EnsembleMeasurement
-from .qmodel import QModelResult
+from .qmodel_result import QModelResult
 from .stats import Histogram
 
 FIG12_RUNS = ("fig12_inj", "fig12_noinj", "fig12_2d_inj", "fig12_2d_noinj")
