@@ -116,12 +116,15 @@ def test_undamped_collision_conserves_energy_and_error_scales_as_dt_squared():
 
 def _restitution(r_a: float, r_b: float, v: float, steps_per_collision: float) -> float:
     """Restitution coefficient of a damped head-on collision at relative speed ``v`` (gravity acts
-    on both grains alike), at the MD step of ``steps_per_collision``."""
+    on both grains alike), at the adaptive MD step of this impact, ``steps_per_collision`` steps
+    per the pair's own collision time."""
     params = PackingParams(n=2, width=20.0, steps_per_collision=steps_per_collision)
     r = np.array([r_a, r_b])
     m = units.mass_of_radius(r)
-    dt = params.collision_step(v)  # the engine's step at this impact: two r_min grains at v
-    t_c = units.hertz_collision_time(float(m[0] * m[1] / m.sum()), r_a * r_b / (r_a + r_b), params.e_star, v)
+    m_eff, r_eff = float(m[0] * m[1] / m.sum()), r_a * r_b / (r_a + r_b)
+    t_c = units.hertz_collision_time(m_eff, r_eff, params.e_star, v)
+    dt = params.collision_step_unit * (m_eff**2 / (r_eff * v)) ** 0.2  # the engine's step at this impact
+    assert dt == pytest.approx(t_c / steps_per_collision, rel=1e-12)
     gap = 2e-3
     pos = np.array([[5.0, 100.0], [5.0 + r_a + r_b + gap, 100.0]])
     vel = np.array([[m[1] * v / m.sum(), 0.0], [-m[0] * v / m.sum(), 0.0]])  # centre of mass at rest
@@ -129,10 +132,14 @@ def _restitution(r_a: float, r_b: float, v: float, steps_per_collision: float) -
     return float((v_out[1, 0] - v_out[0, 0]) / v)
 
 
-@pytest.mark.parametrize("r_a, r_b, v", [(0.4, 0.4, 5.4), (0.4, 0.4, 37.0), (0.6, 0.6, 1.0), (0.4, 0.6, 20.0)])
+@pytest.mark.parametrize("r_a, r_b, v", [(0.4, 0.4, 5.4), (0.4, 0.4, 37.0), (0.6, 0.6, 1.0), (0.4, 0.6, 20.0),
+                                        (0.6, 0.6, 0.3), (0.5, 0.5, 5.4)])
 def test_a_collision_at_the_default_step_restitutes_within_7_5_percent_of_its_converged_value(r_a, r_b, v):
     """The default ``steps_per_collision`` resolves a damped Hertz collision: its restitution
-    coefficient lies within 7.5 % of the ``dt -> 0`` limit, which a step 40x finer gives to 0.5 %."""
+    coefficient lies within 7.5 % of the ``dt -> 0`` limit, which a step 40x finer gives to 0.5 %.
+    The pairs span the damping time over the collision time, ``A / t_c``, from the shortest
+    collision (two small grains at the fall's fastest impact) to the longest (two large ones
+    meeting slowly), at 8 steps of each one's own collision time."""
     converged = _restitution(r_a, r_b, v, 520.0)
     assert abs(_restitution(r_a, r_b, v, 2080.0) / converged - 1) < 5e-3
     assert 0.1 < converged < 0.5  # damping_ratio 0.2: a strongly inelastic collision
@@ -310,6 +317,87 @@ def test_the_adaptive_step_resolves_the_fastest_impact_and_saves_steps():
     # the step at unit impact speed is the collision time over steps_per_collision
     assert adaptive.collision_step(1.0) * np.sqrt(2 * adaptive.gas_height) ** -0.2 == pytest.approx(
         adaptive.collision_step(np.sqrt(2 * adaptive.gas_height)), rel=1e-12)
+
+
+def _verlet(position, velocity, radius, params):
+    from granstat import kernels
+    from granstat.engine import _grains
+
+    g = _grains(position, velocity, radius, params)
+    nb = kernels.verlet_buffers(radius.size, 64 * radius.size)
+    x_ref, z_ref = np.empty(radius.size), np.empty(radius.size)
+    kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.e_star, x_ref, z_ref,
+                            np.zeros(radius.size, np.bool_), np.inf)
+    return g, nb
+
+
+@pytest.mark.parametrize("r_a, r_b", [(0.4, 0.4), (0.6, 0.6), (0.4, 0.6)])
+def test_the_adaptive_step_is_the_impacting_pairs_own_collision_time(r_a, r_b):
+    """Two grains about to meet at ``v``: the adaptive step is their own Hertz collision time
+    (reduced mass and radius) over ``steps_per_collision``, so a pair of large grains gets a longer
+    step than two small ones at the same speed; a pair further apart than the step's horizon sets
+    no step; a grain falling onto the wall gets the wall's collision time."""
+    from granstat import kernels
+
+    params = PackingParams(n=3, width=12.0)
+    r = np.array([r_a, r_b, 0.5])
+    m = units.mass_of_radius(r)
+    v = 3.0
+    horizon = 0.1
+    pos = np.array([[3.0, 20.0], [3.0 + r_a + r_b + 0.5 * horizon * v, 20.0], [8.0, 30.0]])
+    vel = np.array([[v, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    g, nb = _verlet(pos, vel, r, params)
+    q = kernels.shortest_collision(g, nb, 1.0 / m, kernels.collision_weights(g), horizon)
+    m_eff, r_eff = m[0] * m[1] / (m[0] + m[1]), r_a * r_b / (r_a + r_b)
+    t_c = units.hertz_collision_time(m_eff, r_eff, params.e_star, v)
+    assert params.collision_step_unit * q ** -0.1 == pytest.approx(t_c / params.steps_per_collision, rel=1e-12)
+    assert kernels.shortest_collision(g, nb, 1.0 / m, kernels.collision_weights(g), 0.25 * horizon) == 0.0  # not within the horizon
+    # a grain falling onto the wall: R_eff = r, m_eff = m
+    pos = np.array([[3.0, 20.0], [6.0, 20.0], [8.0, 0.5 + 0.01]])
+    vel = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, -2.0]])
+    g, nb = _verlet(pos, vel, r, params)
+    q = kernels.shortest_collision(g, nb, 1.0 / m, kernels.collision_weights(g), horizon)
+    t_c = units.hertz_collision_time(m[2], 0.5, params.e_star, 2.0)
+    assert params.collision_step_unit * q ** -0.1 == pytest.approx(t_c / params.steps_per_collision, rel=1e-12)
+    # the largest radii get the longest collision time at a given speed
+    small = units.hertz_collision_time(units.mass_of_radius(0.4) / 2, 0.2, params.e_star, v)
+    large = units.hertz_collision_time(units.mass_of_radius(0.6) / 2, 0.3, params.e_star, v)
+    assert large > 1.4 * small
+
+
+def test_the_step_cap_resolves_the_stiffest_contact_present_under_twice_its_load():
+    """In a static packing the adaptive step's cap is ``1 / steps_per_static_period`` of the
+    small-oscillation period of its stiffest contact, pair or wall, under twice its load, as
+    :func:`granstat.units.hertz_period` gives it from the packing's own contact forces; it lies
+    above the cap for the stiffest contact a packing can have, which assumes four times the mean
+    load of a bottom grain on two of the smallest grains."""
+    from granstat import kernels
+    from granstat.params import STATIC_LOAD_MARGIN
+
+    params = PackingParams(n=300, width=12.0)
+    pk = make_packing(params, 4)
+    g, nb = _verlet(pk.position, np.zeros_like(pk.position), pk.radius, params)
+    stiff = kernels.stiffest_contact(g, nb, 1.0 / pk.mass)
+    cap = params.static_step_unit / math.sqrt(stiff)
+    # the same from the packing's forces: overlap under twice the load of each contact
+    i, j = pk.contact_pairs[:, 0], pk.contact_pairs[:, 1]
+    r_eff = pk.radius[i] * pk.radius[j] / (pk.radius[i] + pk.radius[j])
+    m_eff = pk.mass[i] * pk.mass[j] / (pk.mass[i] + pk.mass[j])
+    f = np.linalg.norm(pk.contact_force, axis=1)
+    w = pk.wall_particles
+    r_eff = np.concatenate([r_eff, pk.radius[w]])
+    m_eff = np.concatenate([m_eff, pk.mass[w]])
+    f = np.concatenate([f, pk.wall_force])
+    delta = (STATIC_LOAD_MARGIN * f / units.hertz_prefactor(params.e_star, r_eff)) ** (2.0 / 3.0)
+    periods = [units.hertz_period(me, re, params.e_star, d) for me, re, d in zip(m_eff, r_eff, delta)]
+    assert cap == pytest.approx(min(periods) / params.steps_per_static_period, rel=1e-6)
+    assert params.dt_cap < cap < 2.0 * params.dt_cap
+    # nothing touches: the cap for the stiffest contact a packing can have
+    from granstat.engine import initial_gas
+
+    pos, vel, r = initial_gas(params, np.random.default_rng(4))
+    gas, nb = _verlet(pos, vel, r, params)
+    assert kernels.stiffest_contact(gas, nb, 1.0 / units.mass_of_radius(r)) == 0.0
 
 
 def test_kernel_state_is_named_and_reports_the_fall():

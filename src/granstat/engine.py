@@ -31,23 +31,28 @@ Design
   clipped at zero (never attractive).  The damping uses the half-step
   velocities of velocity Verlet.
 * Time step: ``dt = t_c / steps_per_collision`` (8) where ``t_c`` is the Hertz
-  collision time (:func:`granstat.units.hertz_collision_time`) of two
-  ``r_min`` grains meeting at the impact speed ``v``, capped at
+  collision time (:func:`granstat.units.hertz_collision_time`) of an impact, capped at
   ``1 / steps_per_static_period`` (13) of the small-oscillation period of the stiffest
-  *static* contact, two ``r_min`` grains at the bottom carrying ``4 N <m> g / width``
-  (about 2-4 % overlap at the paper's softness).  A collision starts from zero overlap,
-  where the Hertz stiffness is singular, and needs more steps than the near-harmonic
-  oscillation of a loaded contact.  With ``adaptive_dt`` (the default) ``v`` is the fastest
-  relative speed of a pair of the Verlet list that can meet before the step is
-  next recomputed (every :data:`granstat.kernels.IMPACT_EVERY` steps and at every
-  rebuild; a pair outside the list cannot touch before the next rebuild), and of
-  a grain that can reach the floor by then: the step follows the impacts that are
-  happening, ~1.8x the fixed step while the
-  gas is young and at the cap once it has landed.  Without it ``v`` is the
-  worst case of the whole run, the free-fall speed ``sqrt(2 g H_gas)`` from
-  the top of the gas (impacts reach ~9 % overlap at the paper's softness).
-  FIRE's maximum step is 1/10 of the static period: the explicit damping
-  term, not only the Hertz period, limits the step.
+  *static* contact.  A collision starts from zero overlap, where the Hertz stiffness is
+  singular, and needs more steps than the near-harmonic oscillation of a loaded contact.
+  Without ``adaptive_dt`` both are worst cases: two ``r_min`` grains meeting at the free-fall
+  speed ``sqrt(2 g H_gas)`` from the top of the gas (impacts reach ~9 % overlap at the paper's
+  softness), and two ``r_min`` grains at the bottom carrying ``4 N <m> g / width`` (about 2-4 %
+  overlap; :attr:`PackingParams.dt_cap`).  With ``adaptive_dt`` (the default) both follow what
+  is happening: ``t_c`` is the shortest collision time, with each pair's own reduced mass and
+  radius and relative speed, of the pairs of the Verlet list that can meet before the step is
+  next recomputed (every :data:`granstat.kernels.IMPACT_EVERY` steps and at every rebuild; a
+  pair outside the list cannot touch before the next rebuild), and of the grains that can reach
+  the floor by then; the cap is that of the stiffest contact present, pair or wall, under twice
+  its load (:data:`granstat.params.STATIC_LOAD_MARGIN`), measured at every static check (the
+  worst-case cap until the first).  The integration error of a collision depends on the pair only
+  through the damping time over its collision time, and that of a loaded contact only on its
+  steps per period and damping ratio, so both criteria hold for every pair as they were tested
+  (:class:`PackingParams`).  The step is ~1.8x the fixed one while a falling gas is young; in
+  the feed's deposit, whose impacts come at ~5.4 d per time unit, it is ~1.2x the worst-case
+  cap (the paper's deposit: 36.8k instead of 43.6k steps).  FIRE's maximum step is 1/10 of the
+  worst-case static period: the explicit damping term, not only the Hertz period, limits the
+  step.
 * Deposition (``deposition``): ``fall``, the gas falls from rest all at once, so the deposit is
   hit ever harder as it grows (up to ``sqrt(2 g H_gas)``, and ``H_gas`` grows as the square of
   ``gas_spacing`` at fixed N: a more dilute gas also means harder impacts); ``feed``, the gas is
@@ -213,7 +218,8 @@ def kernel_settings(params: PackingParams, *, dt: float | None = None, max_steps
         width=float(params.width), skin=float(params.skin), fast_skin=float(params.fast_skin), e_star=float(params.e_star),
         damping_time=float(params.damping_time), floor_damping_time=float(params.floor_damping * params.damping_time),
         dt_md=dt_md,
-        adaptive_dt=bool(params.adaptive_dt and not fixed), collision_time_unit=params.collision_step(1.0),
+        adaptive_dt=bool(params.adaptive_dt and not fixed), collision_step_unit=params.collision_step_unit,
+        static_step_unit=params.static_step_unit,
         feed_speed=float(params.feed_speed), feed_height=float(params.feed_height),
         feed_rigid_margin=float(params.fast_skin),
         fire=params.protocol == "fire" and static_criterion, settle_ke=float(params.settle_ke),

@@ -180,12 +180,16 @@ class KernelSettings(NamedTuple):
     floor_damping_time: float
     """Time constant of the floor's tangential damping (0: none)."""
     dt_md: float
-    """MD step (the fixed one; the cap of the adaptive one)."""
+    """MD step: the fixed one, or the adaptive one's cap until a static check has measured the
+    contacts present (the cap for the stiffest contact a packing can have)."""
     adaptive_dt: bool
-    """MD step from the largest relative speed in the Verlet list, capped at ``dt_md``."""
-    collision_time_unit: float
-    """Adaptive step: ``dt = collision_time_unit * v_rel^{-1/5}`` (the Hertz collision time of the
-    stiffest pair over ``steps_per_collision``, at unit impact speed)."""
+    """MD step from the impacts the Verlet list allows and the contacts present (:func:`_adaptive_step`)."""
+    collision_step_unit: float
+    """Adaptive step of an impact: ``collision_step_unit * (m_eff^2 / (R_eff v))^{1/5}``, the
+    pair's Hertz collision time over ``steps_per_collision``."""
+    static_step_unit: float
+    """The adaptive step's cap: ``static_step_unit * (k_n delta^{1/2} / m_eff)^{-1/2}`` of the
+    stiffest contact present (:func:`stiffest_contact`)."""
     feed_speed: float
     """Speed at which the :class:`Feed` carries its grains down."""
     feed_height: float
@@ -230,6 +234,7 @@ KERNEL_STATE = np.dtype([
     ("carried", np.int64),
     ("release_level", np.float64),
     ("feed_drop", np.float64),
+    ("dt_static", np.float64),
 ])
 """The stepping loop's mutable state (a record array of length 1): step ``dt``, FIRE's ``alpha``,
 the last static measures (kinetic energy per particle, max force residual), the step counter,
@@ -238,16 +243,19 @@ the Verlet-list rebuilds, the compactions of the contact list and the steps whos
 ran on it (:func:`contact_list`), the step at which FIRE started, the first check at which no particle
 fell faster than :data:`FALL_SPEED` (the end of the fall; a diagnostic), whether a call returned
 between drift and force (:attr:`Status.NB_OVERFLOW`), the number of grains the :class:`Feed`
-still carries, the height below which it releases them and the distance it has moved them."""
+still carries, the height below which it releases them and the distance it has moved them, and
+the adaptive MD step's cap from the contacts present at the last static check (``dt_static``)."""
 
 
 def new_state(dt: float, alpha: float) -> np.ndarray:
-    """A fresh :data:`KERNEL_STATE` at step 0 in the MD phase."""
+    """A fresh :data:`KERNEL_STATE` at step 0 in the MD phase, at the step ``dt`` (also the
+    adaptive step's cap until the first static check)."""
     state = np.zeros(1, dtype=KERNEL_STATE)
     state[0]["dt"] = dt
     state[0]["alpha"] = alpha
     state[0]["kinetic_energy"] = np.inf
     state[0]["force_residual"] = np.inf
+    state[0]["dt_static"] = dt
     return state
 
 
@@ -636,34 +644,81 @@ def _sum_pair_forces(z, vx, vz, r, m, kn_wall, start, pj, fxk, fzk, a_damp, a_fl
 
 
 @numba.njit(cache=True, error_model="numpy")
-def fastest_impact_squared(g, nb, horizon):
-    """The square of the fastest impact the coming steps can see, the adaptive time step's input:
-    the largest relative speed ``|v_j - v_i|`` of a pair of the Verlet list (a pair not in the
-    list cannot touch before the next rebuild) that touches or is closer than ``horizon |v_j -
-    v_i|``, and the largest downward speed of a particle closer to the wall than ``horizon |v_z|``."""
+def collision_weights(g):
+    """Per particle, ``(R_eff / m_eff^2)^2`` of a pair of two such grains: the largest of any pair
+    it belongs to (it only falls as a partner grows), the bound :func:`shortest_collision` tests
+    a pair against before it computes the pair's own."""
+    r, m = g.radius, g.mass
+    w = np.empty(r.shape[0])
+    for i in range(r.shape[0]):
+        wi = 0.5 * r[i] * (2.0 / m[i]) * (2.0 / m[i])
+        w[i] = wi * wi
+    return w
+
+
+@numba.njit(cache=True, error_model="numpy")
+def shortest_collision(g, nb, inv_m, bound, horizon):
+    """The impact with the shortest Hertz collision time that the coming steps can see, the
+    adaptive time step's input: the largest ``Q = v^2 (R_eff / m_eff^2)^2`` (the collision time
+    goes as ``Q^{-1/10}``; :func:`_adaptive_step`) over the pairs of the Verlet list (a pair not
+    in the list cannot touch before the next rebuild) that touch or are closer than ``horizon v``,
+    ``v = |v_j - v_i|`` and ``R_eff``, ``m_eff`` the pair's reduced radius and mass, and over the
+    particles closer to the wall than ``horizon |v_z|`` and moving down (``R_eff = r``,
+    ``m_eff = m``).  ``0`` if none.  A pair is tested only if it could beat the largest ``Q`` so
+    far at the larger of its two grains' ``bound`` (:func:`collision_weights`)."""
     x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius
     h2 = horizon * horizon
-    v2_max = 0.0
+    q_max = 0.0
     for i in range(nb.n_live[0]):  # a frozen grain is far above everything
         xi = x[i]
         zi = z[i]
         vxi = vx[i]
         vzi = vz[i]
+        bi = bound[i]
         for k in range(nb.start[i], nb.start[i + 1]):
             j = nb.j[k]
             dvx = vx[j] - vxi
             dvz = vz[j] - vzi
             dv2 = dvx * dvx + dvz * dvz
-            if dv2 > v2_max:
+            if dv2 * max(bi, bound[j]) > q_max:
                 dx = x[j] + nb.shift[k] - xi
                 dz = z[j] - zi
                 gap = math.sqrt(dx * dx + dz * dz) - nb.sum_radii[k]
                 if gap <= 0.0 or gap * gap < h2 * dv2:
-                    v2_max = dv2
+                    inv_m_eff = inv_m[i] + inv_m[j]
+                    w = reduced_radius(r[i], r[j]) * inv_m_eff * inv_m_eff
+                    if dv2 * (w * w) > q_max:
+                        q_max = dv2 * (w * w)
         gap = zi - r[i]
-        if vzi < 0.0 and vzi * vzi > v2_max and (gap <= 0.0 or gap * gap < h2 * vzi * vzi):
-            v2_max = vzi * vzi
-    return v2_max
+        if vzi < 0.0 and (gap <= 0.0 or gap * gap < h2 * vzi * vzi):
+            w = r[i] * inv_m[i] * inv_m[i]
+            if vzi * vzi * (w * w) > q_max:
+                q_max = vzi * vzi * (w * w)
+    return q_max
+
+
+@numba.njit(cache=True, error_model="numpy")
+def stiffest_contact(g, nb, inv_m):
+    """The largest ``k_n delta^{1/2} / m_eff`` (two thirds of the squared small-oscillation
+    frequency) over the contacts present, pairs of the Verlet list and the wall; ``0`` if none."""
+    x, z, r = g.x, g.z, g.radius
+    s_max = 0.0
+    for i in range(nb.n_live[0]):
+        for k in range(nb.start[i], nb.start[i + 1]):
+            j = nb.j[k]
+            dx = x[j] + nb.shift[k] - x[i]
+            dz = z[j] - z[i]
+            s = nb.sum_radii[k]
+            d2 = dx * dx + dz * dz
+            if d2 < s * s:
+                stiff = nb.kn[k] * math.sqrt(s - math.sqrt(d2)) * (inv_m[i] + inv_m[j])
+                if stiff > s_max:
+                    s_max = stiff
+        if z[i] < r[i]:
+            stiff = g.kn_wall[i] * math.sqrt(r[i] - z[i]) * inv_m[i]
+            if stiff > s_max:
+                s_max = stiff
+    return s_max
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -685,21 +740,33 @@ def static_measures(g, nb, fx_el, fz_el):
 IMPACT_EVERY = 10
 """The adaptive MD step is recomputed every ``IMPACT_EVERY`` steps and after every rebuild of the
 Verlet list, from the pairs that can meet before the next recomputation even at twice their
-relative speed: closer than ``2 IMPACT_EVERY dt_md |v_j - v_i|``.  In between, relative speeds
-change by ``g dt`` per step, or by a collision, which at most doubles the speed of a grain and so
-shortens the collision time by ``2^{-1/5}``: the ``steps_per_collision`` steps per collision
-(8) become at least 7."""
+relative speed: closer than ``2 IMPACT_EVERY dt_static |v_j - v_i|`` (``dt_static``, the cap,
+bounds the steps until then).  In between, relative speeds change by ``g dt`` per step, or by a
+collision, which at most doubles the speed of a grain and so shortens the collision time by
+``2^{-1/5}``: the ``steps_per_collision`` steps per collision (8) become at least 7."""
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _adaptive_step(g, nb, s):
-    """The MD step for the fastest impact the Verlet list allows (``t_c / steps_per_collision``
-    at ``v_rel``), capped at ``dt_md``."""
-    v2_max = fastest_impact_squared(g, nb, 2.0 * IMPACT_EVERY * s.dt_md)
-    if v2_max <= 0.0:
+def _adaptive_step(g, nb, s, st, inv_m, bound):
+    """The MD step: ``1 / steps_per_collision`` of the shortest Hertz collision time of the
+    impacts the Verlet list allows (:func:`shortest_collision`), capped at ``st.dt_static``, the
+    cap from the stiffest contact present (:func:`_static_step`)."""
+    q_max = shortest_collision(g, nb, inv_m, bound, 2.0 * IMPACT_EVERY * st.dt_static)
+    if q_max <= 0.0:
+        return st.dt_static
+    dt = s.collision_step_unit * math.pow(q_max, -0.1)
+    return dt if dt < st.dt_static else st.dt_static
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _static_step(g, nb, s, inv_m):
+    """The adaptive step's cap: ``1 / steps_per_static_period`` of the small-oscillation period of
+    the stiffest contact present under twice its load (``s.static_step_unit``); ``s.dt_md``, the
+    cap for the stiffest contact a packing can have, if nothing touches."""
+    stiff = stiffest_contact(g, nb, inv_m)
+    if stiff <= 0.0:
         return s.dt_md
-    dt = s.collision_time_unit * math.pow(v2_max, -0.1)
-    return dt if dt < s.dt_md else s.dt_md
+    return s.static_step_unit / math.sqrt(stiff)
 
 
 FALL_SPEED = math.sqrt(2.0 * units.GRAVITY)
@@ -862,6 +929,7 @@ def run(g, nb, s, state, feed):
     x_ref = np.empty(n)
     z_ref = np.empty(n)
     inv_m = 1.0 / m
+    bound = collision_weights(g)  # the adaptive step's test of a pair (shortest_collision)
     reach2 = np.empty(n)
     near = contact_buffers(nb)  # the force loop's list (contact_list)
     x_near = np.empty(n)
@@ -911,7 +979,7 @@ def run(g, nb, s, state, feed):
                 if not s.adaptive_dt:
                     dt = s.dt_md
                 elif fresh_list or st.steps % IMPACT_EVERY == 0:
-                    dt = _adaptive_step(g, nb, s)
+                    dt = _adaptive_step(g, nb, s, st, inv_m, bound)
                     fresh_list = False
             # --- velocity Verlet: half kick, drift ---
             need = released_rigid  # the list must not miss a struck grain's carried partners
@@ -1048,6 +1116,8 @@ def run(g, nb, s, state, feed):
             ke, res = static_measures(g, nb, fxe, fze)
             st.kinetic_energy = ke
             st.force_residual = res
+            if s.adaptive_dt and st.phase == _PHASE_MD:
+                st.dt_static = _static_step(g, nb, s, inv_m)
             if st.phase == _PHASE_MD and s.fire:
                 if ke < s.settle_ke:
                     st.hold += 1

@@ -18,6 +18,12 @@ import numpy as np
 PROTOCOLS = ("md", "fire")
 GASES = ("lattice", "random")
 DEPOSITIONS = ("fall", "feed")
+STATIC_LOAD_MARGIN = 2.0
+"""The adaptive step's cap (:attr:`PackingParams.static_step_unit`) resolves the stiffest contact
+present at a static check under twice its load, so that it holds until the next check (every
+``check_every`` steps) while loads grow or a force pulse passes: the paper's deposit grows by ~5 grains (0.5 %)
+between checks.  At twice the load the frequency is ``2^{1/6}`` = 1.12 times higher, so a
+contact whose load did double would still get 11.6 steps per period."""
 
 
 @dataclass(frozen=True)
@@ -46,22 +52,29 @@ class PackingParams:
     removes the zero mode of a grain sliding on the frictionless floor, which can keep ``md``
     from ever reaching ``ke_tol``).  Acts in MD only, like the normal damping."""
     steps_per_collision: float = 8.0
-    """Time steps per Hertz collision time of the stiffest impact.  The integration error of a
+    """Time steps per Hertz collision time of the impact with the shortest one (of each impact's
+    own pair: its reduced mass and radius and its speed).  The integration error of a
     collision is that of its restitution coefficient (the damping acts on half-step velocities and
     the contact opens and closes between steps): at 8 the restitution of every pair of radii at
     impact speeds 0.3--37 lies within 7.5 % of its ``dt -> 0`` limit (5 % at 13, 3.5 % at 20),
     far below what would move the contact statistics (``damping_ratio`` 0.05 to 0.6, restitution
-    ~0.6 to ~0.1, does not).  Below ~6.5 a fast collision of two small grains gains energy."""
+    ~0.6 to ~0.1, does not).  Below ~6.5 a fast collision of two small grains gains energy.  The
+    error depends on the pair only through ``A / t_c``, the damping time over the collision time
+    (the only dimensionless number of a damped Hertz collision), which those pairs and speeds
+    span (tested at 8 steps of each pair's own collision time)."""
     steps_per_static_period: float = 13.0
-    """Time steps per small-oscillation period of the stiffest static contact: the cap
-    :attr:`dt_cap` of the MD step.  A loaded contact oscillates almost harmonically: at 13 steps
+    """Time steps per small-oscillation period of the stiffest static contact: the cap of the MD
+    step, :attr:`dt_cap` for the stiffest contact a packing can have, or with ``adaptive_dt`` that
+    of the stiffest contact present (its load doubled; :data:`STATIC_LOAD_MARGIN`).  A loaded
+    contact oscillates almost harmonically: at 13 steps
     per period (``omega dt = 0.48``) velocity Verlet follows its converged damped oscillation to
     within 2.1 % of the initial excess after half and one period, at the damping ratio of the
     stiffest static contact (~0.8, the damping being proportional to the stiffness) as at 0.2
     (tested); 6 steps per period blow the stiff one up."""
     adaptive_dt: bool = True
-    """MD step from the fastest impact the Verlet list allows at each step (see
-    :mod:`granstat.engine`); ``False``: the fixed step ``dt`` of the worst-case impact of the whole fall."""
+    """MD step from the impacts the Verlet list allows and the contacts present (see
+    :mod:`granstat.engine`); ``False``: the fixed step ``dt`` of the worst-case impact of the whole
+    fall, capped at :attr:`dt_cap`."""
     skin: float = 0.3
     """Verlet-list skin."""
     fast_skin: float = 2.0
@@ -191,6 +204,23 @@ class PackingParams:
         m_min = float(units.mass_of_radius(self.r_min))
         t_c = units.hertz_collision_time(m_min / 2.0, self.r_min / 2.0, self.e_star, v_impact)
         return t_c / self.steps_per_collision
+
+    @property
+    def collision_step_unit(self) -> float:
+        """The adaptive step of an impact, over ``(m_eff^2 / (R_eff v))^{1/5}``: the Hertz
+        collision time (:func:`granstat.units.hertz_collision_time`) of a pair with reduced mass
+        ``m_eff`` and radius ``R_eff`` meeting at ``v``, over ``steps_per_collision``."""
+        from . import units
+
+        return units.hertz_collision_time(1.0, 1.0, self.e_star, 1.0) / self.steps_per_collision
+
+    @property
+    def static_step_unit(self) -> float:
+        """The adaptive step's cap, over ``(k_n delta^{1/2} / m_eff)^{-1/2}`` of the stiffest
+        contact present: ``1 / steps_per_static_period`` of the small-oscillation period
+        :func:`granstat.units.hertz_period` of that contact under :data:`STATIC_LOAD_MARGIN` times
+        its load (the stiffness ``(3/2) k_n delta^{1/2}`` grows as the load to the 1/3)."""
+        return 2.0 * math.pi / math.sqrt(1.5 * STATIC_LOAD_MARGIN ** (1.0 / 3.0)) / self.steps_per_static_period
 
     @property
     def dt_cap(self) -> float:

@@ -53,8 +53,8 @@ properties:
     additionalProperties: false
     properties:
       damping_ratio: {type: number, minimum: 0, description: "damping ratio of a mean particle's wall contact (optional; default 0.2)"}
-      steps_per_collision: {type: number, exclusiveMinimum: 0, description: "time steps per Hertz collision time of the stiffest impact (optional; default 8)"}
-      steps_per_static_period: {type: number, exclusiveMinimum: 0, description: "cap of the MD step, in steps per small-oscillation period of the stiffest static contact (optional; default 13)"}
+      steps_per_collision: {type: number, exclusiveMinimum: 0, description: "time steps per Hertz collision time of the impact with the shortest one, each pair's own (optional; default 8)"}
+      steps_per_static_period: {type: number, exclusiveMinimum: 0, description: "cap of the MD step, in steps per small-oscillation period of the stiffest static contact (present, under twice its load, with adaptive_dt) (optional; default 13)"}
       skin: {type: number, exclusiveMinimum: 0, description: "Verlet-list skin, d (optional; default 0.3)"}
       fast_skin: {type: number, exclusiveMinimum: 0, description: "Verlet-list skin of a pair of grains moving faster than a free fall through one diameter, d; >= skin (optional; default 2.0)"}
       gas_spacing: {type: number, minimum: 1, description: "mean spacing of the initial gas in units of 2 r_max (optional; default 3.0)"}
@@ -62,7 +62,7 @@ properties:
       feed_speed: {type: number, exclusiveMinimum: 0, description: "feed deposition: speed at which the gas is carried down, d / sqrt(d/g) (optional; default 5)"}
       feed_height: {type: number, minimum: 0, description: "feed deposition: release height above the top of the deposit, d (optional; default 2)"}
       gas: {enum: [lattice, random], description: "positions of the initial gas: a jittered square lattice, or uniform and non-overlapping in the same box (optional; default random)"}
-      adaptive_dt: {type: boolean, description: "MD step from the fastest impact the Verlet list allows, instead of the worst case of the whole fall (optional; default true)"}
+      adaptive_dt: {type: boolean, description: "MD step from the impacts the Verlet list allows and the contacts present, instead of the worst cases of the whole run (optional; default true)"}
       floor_damping: {type: number, minimum: 0, description: "tangential damping of the floor contact in units of its normal damping; zero at rest (optional; default 0)"}
       gas_speed: {type: number, minimum: 0, description: "standard deviation of each initial velocity component (optional; default 0.5)"}
       ke_tol: {type: number, exclusiveMinimum: 0, description: "static criterion, kinetic energy per particle in m g d (optional; default 1e-12)"}
