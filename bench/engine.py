@@ -170,7 +170,8 @@ def main() -> None:
     fall = dataclasses.replace(params, deposition="fall")  # the throughput states: both engines run them
     print(f"paper system: N={params.n}, radii {params.r_min}-{params.r_max}, width {params.width}, gas_spacing "
           f"{params.gas_spacing}, deposition {params.deposition}, fixed dt of the fall={fall.dt:.4g}, adaptive dt: {params.adaptive_dt} (cap "
-          f"{params.dt_cap:.4g}), FIRE dt_max={params.fire_dt_max:.4g}")
+          f"{params.dt_cap:.4g} for the stiffest contact possible, until the contacts present are measured), "
+          f"FIRE dt_max={params.fire_dt_max:.4g}")
     print(f"numba compile time (no cache): {compile_time():.1f} s")
     lmp = lammps_executable()
     stick = None
