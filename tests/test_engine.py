@@ -365,6 +365,25 @@ def test_the_adaptive_step_is_the_impacting_pairs_own_collision_time(r_a, r_b):
     assert large > 1.4 * small
 
 
+def test_no_pair_collides_faster_than_the_bound_of_its_grains():
+    """The adaptive step tests a pair against the larger of its two grains' collision weights
+    (``(R_eff / m_eff^2)^2`` of a grain with itself) before computing its own: no pair of radii
+    from 0.05 to 5 has a larger weight, so no impact is skipped that could set the step."""
+    from granstat import kernels
+    from granstat.engine import _grains
+
+    rng = np.random.default_rng(0)
+    r = np.exp(rng.uniform(np.log(0.05), np.log(5.0), 400))
+    g = _grains(np.zeros((r.size, 2)), np.zeros((r.size, 2)), r, PackingParams())
+    bound = kernels.collision_weights(g)
+    i, j = np.triu_indices(r.size, 1)
+    r_eff = r[i] * r[j] / (r[i] + r[j])
+    inv_m_eff = 1.0 / g.mass[i] + 1.0 / g.mass[j]
+    w = (r_eff * inv_m_eff**2) ** 2
+    assert np.all(w <= np.maximum(bound[i], bound[j]) * (1 + 1e-12))
+    np.testing.assert_allclose(bound, (0.5 * r * (2.0 / g.mass) ** 2) ** 2, rtol=1e-14)
+
+
 def test_the_step_cap_resolves_the_stiffest_contact_present_under_twice_its_load():
     """In a static packing the adaptive step's cap is ``1 / steps_per_static_period`` of the
     small-oscillation period of its stiffest contact, pair or wall, under twice its load, as

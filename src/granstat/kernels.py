@@ -645,9 +645,10 @@ def _sum_pair_forces(z, vx, vz, r, m, kn_wall, start, pj, fxk, fzk, a_damp, a_fl
 
 @numba.njit(cache=True, error_model="numpy")
 def collision_weights(g):
-    """Per particle, ``(R_eff / m_eff^2)^2`` of a pair of two such grains: the largest of any pair
-    it belongs to (it only falls as a partner grows), the bound :func:`shortest_collision` tests
-    a pair against before it computes the pair's own."""
+    """Per particle, ``(R_eff / m_eff^2)^2`` of a pair of two such grains: with masses as the cube
+    of the radius, no pair has a larger one than its smaller grain with itself (at a radius ratio
+    ``t = r_j / r_i >= 1`` it is ``t / (1 + t) (1 + t^{-3})^2 / 2 <= 1`` of it), so this is the
+    bound :func:`shortest_collision` tests a pair against before it computes the pair's own."""
     r, m = g.radius, g.mass
     w = np.empty(r.shape[0])
     for i in range(r.shape[0]):
