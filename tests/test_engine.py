@@ -319,15 +319,16 @@ def test_the_adaptive_step_resolves_the_fastest_impact_and_saves_steps():
         adaptive.collision_step(np.sqrt(2 * adaptive.gas_height)), rel=1e-12)
 
 
-def _verlet(position, velocity, radius, params):
+def _verlet(position, velocity, radius, params, capacity=64):
+    """The kernels' grains and a plain Verlet list (no carried grains) of ``params`` for a state,
+    with room for ``capacity`` pairs per particle."""
     from granstat import kernels
     from granstat.engine import _grains
 
     g = _grains(position, velocity, radius, params)
-    nb = kernels.verlet_buffers(radius.size, 64 * radius.size)
-    x_ref, z_ref = np.empty(radius.size), np.empty(radius.size)
-    kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.e_star, x_ref, z_ref,
-                            np.zeros(radius.size, np.bool_), np.inf)
+    nb = kernels.verlet_buffers(radius.size, capacity * radius.size)
+    kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.e_star, np.empty(radius.size),
+                            np.empty(radius.size), np.zeros(radius.size, np.bool_), np.inf)
     return g, nb
 
 
@@ -453,17 +454,13 @@ def test_the_vectorised_force_loop_is_the_contact_law_summed_in_the_order_of_the
     with overlaps of every size, pairs that separate fast enough for the damped force to vanish,
     and grains on the floor."""
     from granstat import kernels
-    from granstat.engine import _grains
 
     params = PackingParams(n=300, width=12.0, floor_damping=0.5)
     rng = np.random.default_rng(8)
     radius = rng.uniform(params.r_min, params.r_max, params.n)
     pos = np.column_stack([rng.uniform(0, 12.0, params.n), rng.uniform(0.3, 0.3 + params.n * 0.75 / 12.0, params.n)])
     vel = rng.normal(0.0, 2.0, (params.n, 2))
-    g = _grains(pos, vel, radius, params)
-    nb = kernels.verlet_buffers(params.n, 100 * params.n)
-    kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.e_star,
-                            np.empty(params.n), np.empty(params.n), np.zeros(params.n, np.bool_), np.inf)
+    g, nb = _verlet(pos, vel, radius, params, capacity=100)
     a, a_floor = params.damping_time, params.floor_damping * params.damping_time
     fx, fz = np.zeros(params.n), np.zeros(params.n)
     kernels.forces(g, nb, a, a_floor, fx, fz)
@@ -511,18 +508,13 @@ def test_the_verlet_list_holds_every_pair_that_can_touch_before_the_next_rebuild
     """The guarantee of :class:`granstat.kernels.VerletList`: after every particle moves by at most
     its reach (half the skin, or half ``fast_skin`` for a fast one), every touching pair is listed,
     once.  The narrow box cuts the fast scan short (it may not wrap onto a column of cells twice)."""
-    from granstat import kernels
-    from granstat.engine import _grains
-
     params = PackingParams(n=400, width=width, fast_skin=2.0)
     rng = np.random.default_rng(5)
     radius = rng.uniform(params.r_min, params.r_max, params.n)
     pos = np.column_stack([rng.uniform(0, width, params.n), rng.uniform(0.6, 0.6 + params.n * 1.6 / width, params.n)])
     vel = rng.normal(0.0, 1.0, (params.n, 2)) * np.where(rng.random(params.n) < 0.5, 3.0, 0.1)[:, None]
-    g = _grains(pos, vel, radius, params)
-    nb = kernels.verlet_buffers(params.n, 200 * params.n)
-    npairs = kernels.build_neighbors(g, nb, width, params.skin, params.fast_skin, params.e_star,
-                                     np.empty(params.n), np.empty(params.n), np.zeros(params.n, np.bool_), np.inf)
+    g, nb = _verlet(pos, vel, radius, params, capacity=200)
+    npairs = nb.start[params.n]
     reach = nb.reach.copy()
     if width < 10:
         assert reach.max() < params.fast_skin / 2
@@ -549,17 +541,14 @@ def test_the_contact_list_holds_every_pair_that_can_touch_and_gives_the_same_for
     listed, and the force loop gives the same forces on either list, to the bit, with and without
     damping.  At rest it keeps too many pairs to be worth it, and says so."""
     from granstat import kernels
-    from granstat.engine import _grains
 
     params = PackingParams(n=400, width=12.0, floor_damping=0.5)
     rng = np.random.default_rng(11)
     radius = rng.uniform(params.r_min, params.r_max, params.n)
     pos = np.column_stack([rng.uniform(0, 12.0, params.n), rng.uniform(0.3, 0.3 + params.n * 0.8 / 12.0, params.n)])
     vel = rng.normal(0.0, 1.0, (params.n, 2)) * np.where(rng.random(params.n) < 0.3, 10.0, 0.05)[:, None]
-    g = _grains(pos, vel, radius, params)
-    nb = kernels.verlet_buffers(params.n, 100 * params.n)
-    npairs = kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.e_star,
-                                     np.empty(params.n), np.empty(params.n), np.zeros(params.n, np.bool_), np.inf)
+    g, nb = _verlet(pos, vel, radius, params, capacity=100)
+    npairs = nb.start[params.n]
     near = kernels.contact_buffers(nb)
     x_near, z_near, near2 = np.empty(params.n), np.empty(params.n), np.empty(params.n)
     assert kernels.contact_list(g, nb, near, params.dt, x_near, z_near, near2)  # worth it here
@@ -590,11 +579,10 @@ def test_the_contact_list_holds_every_pair_that_can_touch_and_gives_the_same_for
         np.testing.assert_array_equal(f_kept[1], f_listed[1])
         assert np.count_nonzero(f_kept[0]) > params.n / 2
     # a static packing: most listed pairs touch, so the contact list is not worth it, never stale
-    pile = make_packing(PackingParams(n=200, width=10.0), 3)
-    g = _grains(pile.position, np.zeros_like(pile.position), pile.radius, params)
-    nb = kernels.verlet_buffers(pile.radius.size, 100 * pile.radius.size)
-    npairs = kernels.build_neighbors(g, nb, 10.0, params.skin, params.fast_skin, params.e_star, np.empty(200),
-                                     np.empty(200), np.zeros(200, np.bool_), np.inf)
+    pile_params = PackingParams(n=200, width=10.0)
+    pile = make_packing(pile_params, 3)
+    g, nb = _verlet(pile.position, np.zeros_like(pile.position), pile.radius, pile_params, capacity=100)
+    npairs = nb.start[200]
     near = kernels.contact_buffers(nb)
     near2 = np.empty(200)
     assert not kernels.contact_list(g, nb, near, params.dt, np.empty(200), np.empty(200), near2)
