@@ -447,12 +447,14 @@ def test_the_random_gas_fills_its_box_without_overlaps_at_the_lattice_density():
     assert abs(np.sum(units.mass_of_radius(r) * vel[:, 0])) < 1e-9
 
 
-def test_the_vectorised_force_loop_is_the_contact_law_summed_in_the_order_of_the_list():
+@pytest.mark.parametrize("damped", [True, False])
+def test_the_vectorised_force_loop_is_the_contact_law_summed_in_the_order_of_the_list(damped):
     """:func:`granstat.kernels.forces` gathers the overlapping pairs and evaluates the contact law
     four at a time; the forces must be, to the bit, those of one plain loop over the Verlet list
     (written here in Python) that skips the pairs that do not touch, on a compressed, moving pile
     with overlaps of every size, pairs that separate fast enough for the damped force to vanish,
-    and grains on the floor."""
+    and grains on the floor.  Without damping (FIRE, the static measures) the loop does not read
+    the velocities, and must still give the bits of the full law with ``A = 0``."""
     from granstat import kernels
 
     params = PackingParams(n=300, width=12.0, floor_damping=0.5)
@@ -461,7 +463,7 @@ def test_the_vectorised_force_loop_is_the_contact_law_summed_in_the_order_of_the
     pos = np.column_stack([rng.uniform(0, 12.0, params.n), rng.uniform(0.3, 0.3 + params.n * 0.75 / 12.0, params.n)])
     vel = rng.normal(0.0, 2.0, (params.n, 2))
     g, nb = _verlet(pos, vel, radius, params, capacity=100)
-    a, a_floor = params.damping_time, params.floor_damping * params.damping_time
+    a, a_floor = (params.damping_time, params.floor_damping * params.damping_time) if damped else (0.0, 0.0)
     fx, fz = np.zeros(params.n), np.zeros(params.n)
     kernels.forces(g, nb, a, a_floor, fx, fz)
     x, z, vx, vz = (v.tolist() for v in (g.x, g.z, g.vx, g.vz))
@@ -494,10 +496,11 @@ def test_the_vectorised_force_loop_is_the_contact_law_summed_in_the_order_of_the
             fn = kw * math.sqrt(delta) * (delta - a * vz[i])
             if fn > 0.0:
                 fzi += fn
-            fxi -= kw * math.sqrt(delta) * a_floor * vx[i]
+            if a_floor > 0.0:
+                fxi -= kw * math.sqrt(delta) * a_floor * vx[i]
         ref_x[i] += fxi
         ref_z[i] += fzi
-    assert touching > 300 and clipped > 10 and int(nb.start[-1]) > touching + 100
+    assert touching > 300 and (clipped > 10 if damped else clipped == 0) and int(nb.start[-1]) > touching + 100
     assert (g.z < g.radius).sum() >= 3
     np.testing.assert_array_equal(fx, ref_x)
     np.testing.assert_array_equal(fz, ref_z)
