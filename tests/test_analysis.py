@@ -278,6 +278,30 @@ def _exponential_histogram(rng, scale: float, realizations: int = 200, samples: 
     return h
 
 
+def test_the_plateau_ratio_is_the_peak_over_the_level_near_zero_and_not_determined_without_forces_there():
+    """Known truth: P(f) = 4 f exp(-2 f) (mean 1) binned at 0.1, whose maximum in 0.3-1.2 is the
+    bin 0.4-0.5 or 0.5-0.6 (their integrals differ by 0.1 %) and whose level in 0.1-0.2 is the
+    bin 0.1-0.2: a ratio of 1.659; a sample without forces below 0.3 has no level near zero, and
+    the ratio is NaN."""
+    from scipy import stats as st
+
+    from granstat.summary import plateau_ratio
+
+    rng = np.random.default_rng(11)
+    h = Histogram.empty(np.linspace(0.0, 4.0, 41))
+    for _ in range(300):
+        h.add_realization(rng.gamma(2.0, 0.5, size=400))
+    law = st.gamma(2.0, scale=0.5)
+    truth = (law.cdf(0.5) - law.cdf(0.4)) / (law.cdf(0.2) - law.cdf(0.1))
+    got = plateau_ratio(h)
+    assert 0 < got.err < 0.05
+    assert abs(got.value - truth) < 3 * got.err
+    gapped = Histogram.empty(np.linspace(0.0, 4.0, 41))
+    for _ in range(5):
+        gapped.add_realization(rng.uniform(0.5, 2.0, size=50))
+    assert np.isnan(plateau_ratio(gapped).value) and np.isnan(plateau_ratio(gapped).err)
+
+
 def test_histogram_chi2_is_about_one_per_bin_for_one_distribution_and_large_for_two():
     from granstat.stats import histogram_chi2
 

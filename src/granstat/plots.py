@@ -118,7 +118,9 @@ def fig02(m: EnsembleMeasurement, pk: Packing) -> plt.Figure:
     x3, d3, _ = summary.pdf(m.force_readings.f_l2l_topological)
     a.plot(x3, d3, "--", color="0.4", lw=1, label="layer-to-layer,\ntopological rule")
     plateau = summary.plateau_ratio(m.forces.f_l2l)
-    a.text(0.97, 0.97, f"layer-to-layer peak / level at f = 0.15:\n{plateau.value:.2f} $\\pm$ {plateau.err:.2f}",
+    reading = (f"{plateau.value:.2f} $\\pm$ {plateau.err:.2f}" if np.isfinite(plateau.value)
+               else "not determined (no forces there)")
+    a.text(0.97, 0.97, f"layer-to-layer peak / level at f = 0.15:\n{reading}",
            transform=a.transAxes, ha="right", va="top", fontsize=7)  # above the inset, clear of the data
     a.set_xlim(0, 4)
     a.set_xlabel("$f$")

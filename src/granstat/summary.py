@@ -183,12 +183,15 @@ def _leave_one_out(batches: Sequence[Histogram]) -> list[Histogram]:
 def plateau_ratio(h: Histogram, peak: tuple[float, float] = (0.3, 1.2), low: tuple[float, float] = (0.1, 0.2)) -> Value:
     """Height of the maximum of P(f) in ``peak`` over its mean height in ``low`` (Sec. II-B: the bulk
     P(f) has a small peak, the layer-to-layer one "becomes a plateau": a ratio of 1); error from
-    the two bins' errors."""
+    the two bins' errors.  Not determined (NaN) if no force falls in ``low`` or in ``peak``, as in
+    a small sample."""
     x, dens, err = pdf(h)
     in_peak = (x >= peak[0]) & (x <= peak[1])
     k = np.flatnonzero(in_peak)[np.argmax(dens[in_peak])]
     in_low = (x >= low[0]) & (x <= low[1])
     lo, lo_err = float(dens[in_low].mean()), float(np.sqrt(np.sum(err[in_low] ** 2)) / in_low.sum())
+    if not (lo > 0.0 and dens[k] > 0.0):
+        return Value(np.nan, np.nan)
     ratio = float(dens[k] / lo)
     return Value(ratio, float(ratio * np.hypot(err[k] / dens[k], lo_err / lo)))
 
