@@ -327,7 +327,7 @@ def _verlet(position, velocity, radius, params, capacity=64):
 
     g = _grains(position, velocity, radius, params)
     nb = kernels.verlet_buffers(radius.size, capacity * radius.size)
-    kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.e_star, np.empty(radius.size),
+    kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.dt, params.e_star, np.empty(radius.size),
                             np.empty(radius.size), np.zeros(radius.size, np.bool_), np.inf)
     return g, nb
 
@@ -509,22 +509,42 @@ def test_the_vectorised_force_loop_is_the_contact_law_summed_in_the_order_of_the
 @pytest.mark.parametrize("width", [24.0, 9.0])
 def test_the_verlet_list_holds_every_pair_that_can_touch_before_the_next_rebuild(width):
     """The guarantee of :class:`granstat.kernels.VerletList`: after every particle moves by at most
-    its reach (half the skin, or half ``fast_skin`` for a fast one), every touching pair is listed,
-    once.  The narrow box cuts the fast scan short (it may not wrap onto a column of cells twice)."""
+    its reach (half the skin; for a fast one the distance it moves in ``REACH_STEPS`` steps, up to
+    half ``fast_skin``), every touching pair is listed, once.  Grains at rest, at a few diameters
+    per time unit and at thirty give reaches from ``skin / 2`` to the longest, so pairs of two
+    different reaches are tested.  The narrow box cuts the fast scan short (it may not wrap onto a
+    column of cells twice)."""
+    from granstat import kernels
+
     params = PackingParams(n=400, width=width, fast_skin=2.0)
     rng = np.random.default_rng(5)
     radius = rng.uniform(params.r_min, params.r_max, params.n)
     pos = np.column_stack([rng.uniform(0, width, params.n), rng.uniform(0.6, 0.6 + params.n * 1.6 / width, params.n)])
-    vel = rng.normal(0.0, 1.0, (params.n, 2)) * np.where(rng.random(params.n) < 0.5, 3.0, 0.1)[:, None]
+    u = rng.random(params.n)
+    vel = rng.normal(0.0, 1.0, (params.n, 2)) * np.where(u < 0.2, 0.1, np.where(u < 0.4, 3.0, 30.0))[:, None]
     g, nb = _verlet(pos, vel, radius, params, capacity=200)
     npairs = nb.start[params.n]
     reach = nb.reach.copy()
+    longest = reach.max()
     if width < 10:
-        assert reach.max() < params.fast_skin / 2
-    assert np.all((reach == params.skin / 2) | (reach > params.skin / 2))
-    assert (reach > params.skin / 2).sum() > 50 and (reach == params.skin / 2).sum() > 50
+        assert longest < params.fast_skin / 2
+    else:
+        assert longest == params.fast_skin / 2
+    speed = np.hypot(vel[:, 0], vel[:, 1])
+    fast = speed > kernels.FALL_SPEED
+    np.testing.assert_array_equal(reach[~fast], params.skin / 2)
+    np.testing.assert_allclose(reach[fast], np.clip(kernels.REACH_STEPS * params.dt * speed[fast], params.skin / 2,
+                                                    longest), rtol=1e-12)
+    assert (reach > params.skin / 2).sum() > 200 and (reach == params.skin / 2).sum() > 50
+    assert (reach == longest).sum() > 50 and ((reach > params.skin / 2) & (reach < longest)).sum() > 50
     listed = {(min(i, j), max(i, j)) for i in range(params.n) for j in nb.j[nb.start[i]:nb.start[i + 1]]}
     assert len(listed) == npairs, "a pair listed twice"
+    # exactly the pairs closer than r_i + r_j + reach_i + reach_j are listed
+    dx = units.minimum_image(g.x[None, :] - g.x[:, None], width)
+    d = np.hypot(dx, g.z[None, :] - g.z[:, None])
+    cutoff = radius[:, None] + radius[None, :] + reach[:, None] + reach[None, :]
+    i, j = np.nonzero(np.triu(d < cutoff, 1))
+    assert {(a, b) for a, b in zip(i, j)} == listed
     # move each particle by its full reach in a random direction, then find the touching pairs
     angle = rng.uniform(0, 2 * np.pi, params.n)
     x = g.x + 0.999999 * reach * np.cos(angle)
@@ -667,7 +687,7 @@ def test_pairs_of_carried_grains_high_above_the_release_level_are_left_out_of_th
     for above, mask in ((np.inf, np.zeros(params.n, np.bool_)), (20.0, carried)):
         g = _grains(pos, vel * 10.0, radius, params)
         nb = kernels.verlet_buffers(params.n, 100 * params.n)
-        k = kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.e_star,
+        k = kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.dt, params.e_star,
                                     np.empty(params.n), np.empty(params.n), mask, above)
         lists[above] = [(i, j) for i in range(params.n) for j in nb.j[nb.start[i]:nb.start[i + 1]]]
         assert len(lists[above]) == k

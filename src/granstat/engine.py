@@ -69,9 +69,10 @@ Design
   the bottom up, so they are a block of indices; :func:`granstat.kernels.run`).
 * Verlet list: a pair is listed within ``r_i + r_j`` plus the reaches of the two particles, and
   the list is rebuilt once any particle has moved further than its reach: half of ``skin``, or
-  half of ``fast_skin`` for a particle moving faster than a free fall through one diameter at the
-  rebuild.  The falling gas then falls ``fast_skin / 2`` between rebuilds instead of
-  ``skin / 2``; a wider reach lists more pairs but changes no force.  Where most listed pairs
+  for a particle moving faster than a free fall through one diameter at the rebuild the distance
+  it moves in ``kernels.REACH_STEPS`` (40) steps at that speed, up to half of ``fast_skin``.  The
+  falling gas then falls up to ``fast_skin / 2`` between rebuilds instead of ``skin / 2``; a
+  wider reach lists more pairs but changes no force.  Where most listed pairs
   are still apart (a dilute or falling gas), the forces are summed over a contact list compacted
   from the Verlet list every few steps, which gives the same bits
   (:func:`granstat.kernels.contact_list`).
@@ -315,7 +316,7 @@ def compute_forces(position: np.ndarray, velocity: np.ndarray, radius: np.ndarra
     g = _grains(position, velocity, radius, params)
     nb = kernels.verlet_buffers(radius.size, max(64, 32 * radius.size))
     x_ref, z_ref = np.empty_like(g.x), np.empty_like(g.z)
-    if kernels.build_neighbors(g, nb, float(params.width), float(params.skin), float(params.fast_skin),
+    if kernels.build_neighbors(g, nb, float(params.width), float(params.skin), float(params.fast_skin), float(params.dt),
                                float(params.e_star), x_ref, z_ref, np.zeros(radius.size, np.bool_), np.inf) < 0:
         raise RuntimeError("neighbour list overflow")
     fx, fz = np.zeros_like(g.x), np.zeros_like(g.z)

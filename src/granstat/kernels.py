@@ -13,8 +13,9 @@ Structures
   prefactor of the wall contact); the kernels update positions and velocities in place.
 * :class:`VerletList` -- a Verlet list in CSR form, each pair once, with per-pair constants
   (image shift, sum of radii, Hertz prefactor) and each particle's *reach*, how far it may move
-  before the list must be rebuilt: half the skin, or half of ``fast_skin`` for a particle moving
-  faster than :data:`FALL_SPEED` at the rebuild (see :func:`build_neighbors`).  The same
+  before the list must be rebuilt: half the skin, or for a particle moving faster than
+  :data:`FALL_SPEED` at the rebuild the distance it moves in :data:`REACH_STEPS` steps, up to half
+  of ``fast_skin`` (see :func:`build_neighbors`).  The same
   structure holds the *contact list* compacted from it (:func:`contact_list`), on which the
   force loop runs.
 * :class:`Feed` -- the grains still carried down by the feed, the heights at which it took them,
@@ -172,8 +173,9 @@ class KernelSettings(NamedTuple):
     width: float
     skin: float
     fast_skin: float
-    """Skin of a pair of fast particles (each moving faster than :data:`FALL_SPEED` at the rebuild):
-    their reach is ``fast_skin / 2`` instead of ``skin / 2``."""
+    """The longest skin of a pair: a particle moving faster than :data:`FALL_SPEED` at the rebuild
+    reaches as far as it moves in :data:`REACH_STEPS` steps, up to ``fast_skin / 2`` (instead of
+    ``skin / 2``)."""
     e_star: float
     damping_time: float
     """``A`` of the viscoelastic force law."""
@@ -266,6 +268,11 @@ def verlet_buffers(n: int, capacity: int) -> VerletList:
                       np.zeros((6, capacity)), np.full(1, n, np.int64))
 
 
+REACH_STEPS = 40
+"""A fast particle's reach in the Verlet list is the distance it moves in this many steps at its
+speed at the rebuild, between ``skin / 2`` and ``fast_skin / 2`` (:func:`build_neighbors`)."""
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _top_of_open(z, carried, carried_above):
     """The highest centre of the grains that are not rigidly carried (above ``carried_above``):
@@ -278,23 +285,27 @@ def _top_of_open(z, carried, carried_above):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried, carried_above):
+def build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, carried, carried_above):
     """Verlet list from a cell list; periodic in x.
 
     Wraps ``x`` into [0, width) first and stores each pair's lateral image shift, so the list
     stays valid while no particle has moved further than its reach (:class:`VerletList`).
     Returns the number of pairs, or -1 if the buffers of ``nb`` are too small.
 
-    Reach: ``skin / 2``; for a particle moving faster than :data:`FALL_SPEED`, ``fast_skin / 2``
-    (if larger), shortened so that its scan never wraps onto a column of cells twice.  A falling
-    gas otherwise triggers a rebuild every ``skin / 2`` of fall, however dilute it is.
+    Reach: ``skin / 2``; for a particle moving faster than :data:`FALL_SPEED` (a *fast* one), the
+    distance it moves in :data:`REACH_STEPS` steps of ``dt`` at its speed, at least ``skin / 2``
+    and at most ``fast_skin / 2`` (shortened so that no scan wraps onto a column of cells twice).
+    A falling gas otherwise triggers a rebuild every ``skin / 2`` of fall, however dilute it is;
+    and a reach that grows with the speed spares the grains struck in the deposit, which move at a
+    few diameters per time unit, a scan as wide as that of a grain falling at thirty.
 
     Cells have the size of the longest slow-pair cutoff, ``2 r_max + skin``, and are a counting
     sort: the members of each cell lie contiguously in *descending* index order, so the scan of
     a slow particle for slow partners ``j > i`` in a cell reads only its first members, as many as
     the cell has above ``i`` (counted down as ``i`` rises; no test of ``j`` ends the scan).  A pair
-    with a fast particle is found from the fast one, which scans the cells within its longer
-    cutoff, and is listed under it.  The pairs of each ``i`` come in a fixed order (cell offsets
+    with a fast particle is found from the one with the longer reach (of two equal reaches, the
+    lower index), which scans the cells within its cutoff ``2 (r_max + reach_i)``, and is listed
+    under it.  The pairs of each ``i`` come in a fixed order (cell offsets
     in z, then x, then descending ``j``), which fixes the summation order of the forces and so
     the trajectory, bit for bit; with no fast particle the list is that of a single skin.
 
@@ -333,23 +344,21 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
     ncz = int((z_hi - z_lo) // cell) + 1
     slow_reach = 0.5 * skin
     fast_reach = 0.5 * fast_skin
-    k_fast = 1
-    if fast_reach > slow_reach:
-        k_fast = math.ceil((2.0 * r_max + 2.0 * fast_reach) / cell)
-        k_max = (ncx - 1) // 2
-        if k_fast > k_max:
-            k_fast = k_max
-            fast_reach = 0.5 * (k_fast * cell - 2.0 * r_max)
-            if not fast_reach > 1.001 * slow_reach:  # a box too narrow for a wider scan
-                fast_reach = slow_reach
+    k_max = (ncx - 1) // 2  # the widest scan that does not wrap onto a column of cells twice
+    if fast_reach > 0.5 * (k_max * cell - 2.0 * r_max):
+        fast_reach = 0.5 * (k_max * cell - 2.0 * r_max)
+        if not fast_reach > 1.001 * slow_reach:  # a box too narrow for a wider scan
+            fast_reach = slow_reach
     fast_v2 = FALL_SPEED * FALL_SPEED
+    span = REACH_STEPS * dt
     n_fast = 0
     for i in range(n):
-        if fast_reach > slow_reach and vx[i] * vx[i] + vz[i] * vz[i] > fast_v2:
-            reach[i] = fast_reach
-            n_fast += 1
-        else:
-            reach[i] = slow_reach
+        v2 = vx[i] * vx[i] + vz[i] * vz[i]
+        reach[i] = slow_reach
+        if fast_reach > slow_reach and v2 > fast_v2:
+            reach[i] = min(max(span * math.sqrt(v2), slow_reach), fast_reach)
+            if reach[i] > slow_reach:
+                n_fast += 1
     ncell = ncx * ncz
     cell_start = np.zeros(ncell + 1, dtype=np.uint64)  # unsigned, as VerletList.start
     members = np.empty(n, dtype=np.uint32)
@@ -380,9 +389,6 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
     nb.n_live[0] = n
     z_open = _top_of_open(z, carried, carried_above)
     beyond = r_max + fast_reach  # the longest reach (fast_reach >= slow_reach)
-    # the longest cutoff of a pair with a fast grain, widened against the rounding of the cell
-    # bounds (a grain may lie an ulp outside the row it is sorted into)
-    fast_cutoff = (2.0 * beyond) * (1.0 + 1e-12) + 1e-9
     cap = nb.j.shape[0]
     k = 0
     for i in range(n):
@@ -436,13 +442,18 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
                             nb.kn[k] = hertz_prefactor(e_star, reduced_radius(ri, r[j]))
                             k += 1
             continue
-        # a fast particle scans each row as runs of contiguous members: the cells wrapped to the
-        # left, those within the box, those wrapped to the right (the same order as cell by cell);
-        # a row further from i than the longest cutoff holds no partner and is skipped, which
-        # leaves the list and its order as they are (trimming each row in x as well costs more
-        # than the pairs it spares)
-        lo = cx[i] - k_fast
-        hi = cx[i] + k_fast
+        # a fast particle lists its pairs with every particle of a shorter reach (and with those
+        # of the same reach above it), all within 2 (r_max + reach_i): it scans the cells within
+        # that cutoff, each row as runs of contiguous members: the cells wrapped to the left, those
+        # within the box, those wrapped to the right (the same order as cell by cell); a row
+        # further from i than the cutoff holds no partner and is skipped, and so is a column of
+        # cells, which leaves the list and its order as they are
+        k_fast = min(math.ceil((2.0 * r_max + 2.0 * reach_i) / cell), k_max)
+        # widened against the rounding of the cell bounds (a grain may lie an ulp outside the row
+        # it is sorted into)
+        fast_cutoff = (2.0 * (r_max + reach_i)) * (1.0 + 1e-12) + 1e-9
+        lo = max(cx[i] - k_fast, math.floor((xi - fast_cutoff) / cw))
+        hi = min(cx[i] + k_fast, math.floor((xi + fast_cutoff) / cw))
         for dzc in range(-k_fast, k_fast + 1):
             jz = cz[i] + dzc
             if jz < 0 or jz >= ncz:
@@ -464,8 +475,8 @@ def build_neighbors(g, nb, width, skin, fast_skin, e_star, x_ref, z_ref, carried
                     c0, c1, shift = row, row + hi - ncx, width
                 for a in range(cell_start[c0], cell_start[c1 + 1]):
                     j = members[a]
-                    # every slow partner, and the fast ones j > i
-                    if j == i or (j < i and reach[j] > slow_reach):
+                    # every partner of a shorter reach, and those of the same reach j > i
+                    if reach[j] > reach_i or (reach[j] == reach_i and j <= i):
                         continue
                     if rigid_i and carried[j] and z[j] > carried_above:
                         continue  # moved together by the feed
@@ -958,7 +969,7 @@ def run(g, nb, s, state, feed):
     bottom_up = _bottom_up(feed)
     first_carried = _next_carried(carried, 0)
     _place_carried(z, feed, st.feed_drop, 0, n)
-    if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, s.e_star, x_ref, z_ref, carried, carried_above) < 0:
+    if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, st.dt, s.e_star, x_ref, z_ref, carried, carried_above) < 0:
         return _NB_OVERFLOW
     _square(nb.reach, reach2)
     st.rebuilds += 1
@@ -1038,7 +1049,7 @@ def run(g, nb, s, state, feed):
                     status = bad
                     break
                 carried_above = _rigid_above(st, s)
-                if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, s.e_star, x_ref, z_ref, carried,
+                if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, dt, s.e_star, x_ref, z_ref, carried,
                                    carried_above) < 0:
                     st.mid_step = 1
                     status = _NB_OVERFLOW

@@ -78,8 +78,9 @@ class PackingParams:
     skin: float = 0.3
     """Verlet-list skin."""
     fast_skin: float = 2.0
-    """Verlet-list skin of a pair of fast particles (moving faster than a free fall through one
-    diameter at the rebuild: the falling gas), reached through a wider cell scan; it sets how
+    """The longest Verlet-list skin of a pair: a particle moving faster than a free fall through
+    one diameter at the rebuild (the falling gas) reaches as far as it moves in
+    ``kernels.REACH_STEPS`` steps, up to ``fast_skin / 2``, through a wider cell scan; it sets how
     far the gas falls between rebuilds and changes no force (:func:`granstat.kernels.build_neighbors`)."""
     gas_spacing: float = 3.0
     """Mean spacing of the initial gas (the lattice spacing of the ``lattice`` gas), in units of

@@ -56,7 +56,7 @@ properties:
       steps_per_collision: {type: number, exclusiveMinimum: 0, description: "time steps per Hertz collision time of the impact with the shortest one, each pair's own (optional; default 8)"}
       steps_per_static_period: {type: number, exclusiveMinimum: 0, description: "cap of the MD step, in steps per small-oscillation period of the stiffest static contact (present, under twice its load, with adaptive_dt) (optional; default 13)"}
       skin: {type: number, exclusiveMinimum: 0, description: "Verlet-list skin, d (optional; default 0.3)"}
-      fast_skin: {type: number, exclusiveMinimum: 0, description: "Verlet-list skin of a pair of grains moving faster than a free fall through one diameter, d; >= skin (optional; default 2.0)"}
+      fast_skin: {type: number, exclusiveMinimum: 0, description: "Longest Verlet-list skin of a pair: a grain moving faster than a free fall through one diameter reaches as far as it moves in 40 steps, up to fast_skin / 2, d; >= skin (optional; default 2.0)"}
       gas_spacing: {type: number, minimum: 1, description: "mean spacing of the initial gas in units of 2 r_max (optional; default 3.0)"}
       deposition: {enum: [fall, feed], description: "the gas falls from rest all at once, or is carried down at feed_speed and released feed_height above the deposit (optional; default fall; the paper config sets feed, which has a dilute limit)"}
       feed_speed: {type: number, exclusiveMinimum: 0, description: "feed deposition: speed at which the gas is carried down, d / sqrt(d/g) (optional; default 5)"}
