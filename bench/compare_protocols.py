@@ -10,8 +10,8 @@ variant (the reference) the chi-square of the main distributions and the z of
 A variant is ``protocol[:key=value,key=value]`` with ``granstat.params.PackingParams``
 keys, e.g. ``md``, ``fire``, ``fire:settle_ke=1e-2,gas_spacing=1.25``.
 
-Usage: python bench/compare_protocols.py [--ensemble amorphous|crystalline] [--n N] VARIANT...
-(default: the amorphous ensemble, 24 packings, ``md fire``).
+Usage: python bench/compare_protocols.py [--ensemble amorphous|crystalline] [--n N] [--first I] VARIANT...
+(default: the amorphous ensemble, 24 packings from realization 0, ``md fire``).
 """
 
 from __future__ import annotations
@@ -72,10 +72,10 @@ def parse_variant(text: str) -> tuple[str, dict]:
     return text, {"protocol": protocol, **overrides}
 
 
-def measure(params: PackingParams, config: AnalysisConfig, n: int) -> tuple[EnsembleMeasurement, list]:
+def measure(params: PackingParams, config: AnalysisConfig, n: int, first: int = 0) -> tuple[EnsembleMeasurement, list]:
     m = EnsembleMeasurement(config)
     info = []
-    for index in range(n):
+    for index in range(first, first + n):
         t0 = time.perf_counter()
         try:
             _, pk = next(pack_realizations(params, "protocol-comparison", [index]))
@@ -109,13 +109,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ensemble", choices=sorted(ENSEMBLES), default="amorphous")
     ap.add_argument("--n", type=int, default=24)
+    ap.add_argument("--first", type=int, default=0, help="the first realization's index (seeds: another set)")
     ap.add_argument("variants", nargs="*", default=["md", "fire"])
     args = ap.parse_args()
     geometry, config = ENSEMBLES[args.ensemble]
     t0 = time.perf_counter()
     ref = None
     for name, kw in map(parse_variant, args.variants):
-        m, info = measure(PackingParams(**geometry, **kw), config, args.n)
+        m, info = measure(PackingParams(**{**geometry, **kw}), config, args.n, args.first)  # the variant's keys win
         report(f"{args.ensemble} {name}", m, info, ref)
         ref = ref or m
     print(f"total {time.perf_counter() - t0:.0f} s for {args.n} packings per variant")

@@ -556,6 +556,123 @@ def test_the_verlet_list_holds_every_pair_that_can_touch_before_the_next_rebuild
     assert {(a, b) for a, b in zip(i, j)} <= listed
 
 
+def _falling_onto_a_pile(n_pile=300, n_gas=300, width=24.0, seed=8):
+    """A pile at rest (some of it stirred), a dilute gas falling onto it at ~25 d per time unit
+    with a thermal spread, and a few grains bounced up into the gas: positions, velocities, radii."""
+    rng = np.random.default_rng(seed)
+    radius = rng.uniform(0.4, 0.6, n_pile + n_gas)
+    pile = np.column_stack([rng.uniform(0, width, n_pile), rng.uniform(0.5, 0.5 + n_pile * 0.9 / width, n_pile)])
+    gas = np.column_stack([rng.uniform(0, width, n_gas), rng.uniform(16.0, 16.0 + n_gas * 8.0 / width, n_gas)])
+    v_pile = rng.normal(0.0, 0.05, (n_pile, 2)) * np.where(rng.random(n_pile) < 0.2, 40.0, 1.0)[:, None]
+    v_gas = rng.normal(0.0, 0.5, (n_gas, 2)) + [0.0, -25.0]
+    bounced = rng.random(n_gas) < 0.03
+    v_gas[bounced] = rng.normal(0.0, 3.0, (bounced.sum(), 2)) + [0.0, 5.0]
+    return np.vstack([pile, gas]), np.vstack([v_pile, v_gas]), radius
+
+
+def _listed_pairs(nb, n):
+    """Every pair of a Verlet list, its rows and the pairs after them, as (min, max) index pairs
+    (a list: a pair listed twice shows twice)."""
+    k = int(nb.start[n]) + int(nb.n_tail[0])
+    return [(min(int(a), int(b)), max(int(a), int(b))) for a, b in zip(nb.i[:k], nb.j[:k])]
+
+
+def _pairs_within(x, z, radius, reach, in_frame, margin, width):
+    """The pairs closer than r_i + r_j + reach_i + reach_j, plus ``margin`` for a pair of a grain
+    in the free-fall frame and one in the lab (the rule of granstat.kernels.build_neighbors)."""
+    dx = units.minimum_image(x[None, :] - x[:, None], width)
+    d = np.hypot(dx, z[None, :] - z[:, None])
+    cross = in_frame[:, None] != in_frame[None, :]
+    cutoff = radius[:, None] + radius[None, :] + reach[:, None] + reach[None, :] + np.where(cross, margin, 0.0)
+    i, j = np.nonzero(np.triu(d < cutoff, 1))
+    return set(zip(i.tolist(), j.tolist()))
+
+
+def _touching_after_moves(x_ref, z_ref, radius, reach, in_frame, frame_dz, width, rng):
+    """The touching pairs after every grain has moved by just under its reach, in a random
+    direction, from its reference -- a grain in the free-fall frame also by ``frame_dz`` down."""
+    angle = rng.uniform(0, 2 * np.pi, radius.size)
+    x = x_ref + 0.999999 * reach * np.cos(angle)
+    z = z_ref + 0.999999 * reach * np.sin(angle) + in_frame * frame_dz
+    dx = units.minimum_image(x[None, :] - x[:, None], width)
+    i, j = np.nonzero(np.triu(np.hypot(dx, z[None, :] - z[:, None]) < radius[:, None] + radius[None, :], 1))
+    return set(zip(i.tolist(), j.tolist()))
+
+
+def test_the_free_fall_frame_and_a_partial_relisting_keep_every_pair_that_can_touch():
+    """The list with the free-fall frame (:func:`granstat.kernels.build_neighbors`): the grains
+    falling with the gas are in the frame at the reach ``FRAME_REACH``, the pile and the bounced
+    grains are not, and exactly the pairs of the rule are listed (``margin`` added across the two
+    frames).  After :func:`granstat.kernels.relist` has re-listed some grains that moved too far --
+    in the pile, in the gas still falling with it and in the gas struck to rest -- the rule holds at
+    the new references, no pair is listed twice, and every pair that touches after each grain has
+    moved by its reach from its reference (the frame by its margin) is listed."""
+    from granstat import kernels
+    from granstat.engine import _grains
+
+    params = PackingParams(n=600, width=24.0)
+    pos, vel, radius = _falling_onto_a_pile()
+    n = radius.size
+    g = _grains(pos, vel, radius, params)
+    nb = kernels.verlet_buffers(n, 100 * n)
+    x_ref, z_ref = np.empty(n), np.empty(n)
+    k, cells = kernels._build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.dt, params.e_star,
+                                        x_ref, z_ref, np.zeros(n, np.bool_), np.inf, True)
+    assert k == nb.start[n] and nb.n_tail[0] == 0
+    in_frame = nb.in_frame.copy()
+    v_frame, margin = nb.frame
+    gas = np.arange(n) >= 300
+    falling = gas & (np.abs(vel[:, 1] + 25.0) < 3.0)
+    assert abs(v_frame + 25.0) < 0.2 and margin == kernels.FRAME_MARGIN
+    assert in_frame[~gas].sum() == 0 and in_frame[gas & ~falling].sum() == 0  # neither the pile nor bounced ones
+    assert in_frame[falling].sum() > 150 and (falling & (in_frame == 0)).sum() > 5  # some kept by the band
+    np.testing.assert_array_equal(nb.reach[in_frame == 1], kernels.FRAME_REACH)
+    listed = _listed_pairs(nb, n)
+    assert len(set(listed)) == len(listed)
+    rule = _pairs_within(g.x, g.z, radius, nb.reach, in_frame, margin, params.width)
+    assert set(listed) == rule
+    crossing = [(a, b) for a, b in listed if in_frame[a] != in_frame[b]]
+    assert len(crossing) > 10 and sum(in_frame[a] == in_frame[b] == 1 for a, b in listed) > 10
+
+    # the frame falls 0.8 d; some grains go further than their reach: one of the frame stays in
+    # it, one stops on the pile (and leaves it), pile grains are struck
+    rng = np.random.default_rng(9)
+    frame_dz = -0.8
+    frame_vz = v_frame - 0.3
+    struck = rng.choice(np.flatnonzero(~gas), 4, replace=False)
+    d = np.hypot(units.minimum_image(g.x[:300] - g.x[struck, None], params.width), g.z[:300] - g.z[struck, None])
+    d[np.arange(4), struck] = np.inf
+    struck = np.concatenate([struck, np.argmin(d, axis=1)])  # and a neighbour of each: pairs of two re-listed
+    moved = np.unique(np.concatenate([struck, rng.choice(np.flatnonzero(in_frame == 1), 6, replace=False)]))
+    x, z = g.x.copy(), g.z.copy()
+    z[in_frame == 1] += frame_dz
+    angle = rng.uniform(0, 2 * np.pi, moved.size)
+    x[moved] += 1.5 * nb.reach[moved] * np.cos(angle)
+    z[moved] += 1.5 * nb.reach[moved] * np.sin(angle)
+    g.x[:], g.z[:] = x, z
+    stays, stops = moved[in_frame[moved] == 1][:3], moved[in_frame[moved] == 1][3:]
+    g.vz[stays] = frame_vz
+    g.vx[stops], g.vz[stops] = 0.0, 0.0
+    g.vx[moved[~gas[moved]]], g.vz[moved[~gas[moved]]] = 2.0, 0.0  # struck: fast grains
+    rl = kernels.relisting_buffers(n, nb.j.shape[0])
+    assert kernels.relist(g, nb, cells, rl, moved, moved.size, x_ref, z_ref, params.dt, params.skin, params.width,
+                          params.e_star, frame_vz, frame_dz)
+    assert nb.n_tail[0] > 0
+    now = nb.in_frame.copy()
+    assert np.all(now[stays] == 1) and np.all(now[stops] == 0)
+    np.testing.assert_array_equal(x_ref[moved], x[moved])
+    np.testing.assert_array_equal(z_ref[stays], z[stays] - frame_dz)  # in the frame
+    np.testing.assert_array_equal(z_ref[stops], z[stops])
+    assert np.all(nb.reach[moved[~gas[moved]]] > params.skin / 2)  # struck: the reach of their speed
+    listed = _listed_pairs(nb, n)
+    assert len(set(listed)) == len(listed), "a pair listed twice"
+    assert _pairs_within(x_ref, z_ref, radius, nb.reach, now, margin, params.width) <= set(listed)
+    for dz in (frame_dz, -0.999999 * margin, 0.999999 * margin):
+        touching = _touching_after_moves(x_ref, z_ref, radius, nb.reach, now, dz, params.width, rng)
+        assert len(touching) > 100
+        assert touching <= set(listed)
+
+
 def test_the_contact_list_holds_every_pair_that_can_touch_and_gives_the_same_forces_to_the_bit():
     """:func:`granstat.kernels.contact_list` keeps the pairs of the Verlet list that can touch
     before some particle has moved further than its reach in it (which grows with its speed), in
@@ -626,8 +743,9 @@ def test_the_fast_skin_changes_no_force_only_the_rebuilds():
         params = PackingParams(n=300, width=12.0, fast_skin=fast_skin)
         pos, vel, radius = initial_gas(params, np.random.default_rng(3))
         g = _grains(pos, vel, radius, params)
-        # 5.5 time units: the gas reaches the floor
+        # 5.5 time units: the gas reaches the floor; every rebuild a full one, without the frame
         settings = kernel_settings(params, dt=params.dt, max_steps=int(5.5 / params.dt), static_criterion=False)
+        settings = settings._replace(free_fall_frame=False, relist=False)
         state = kernels.new_state(params.dt, 0.0)
         assert _run(g, settings, state, 16 * params.n) == kernels.Status.STEP_CAP
         ends[fast_skin] = (np.column_stack([g.x % params.width, g.z]), int(state[0]["rebuilds"]))
@@ -635,6 +753,34 @@ def test_the_fast_skin_changes_no_force_only_the_rebuilds():
     assert a[:, 1].min() < 1.0  # the gas has reached the floor: there were impacts
     assert np.abs(a - b).max() < 1e-8
     assert rebuilds_b < 0.5 * rebuilds_a
+
+
+def test_the_free_fall_frame_and_partial_relisting_change_no_force_only_the_rebuilds():
+    """At a fixed step a gas thrown down at 15 d per time unit -- faster than ``FRAME_FALL`` from
+    the start -- that piles up on the floor for three time units follows, with the free-fall frame
+    and partial re-listing, the trajectory of the plain list (one skin, every rebuild a full one)
+    to rounding, with a twentieth of the full rebuilds; a missed contact would show as a
+    difference of the order of an overlap.  (Later, the pile's collisions amplify the rounding
+    of any two summation orders of the forces to O(1): 1e-7 after four time units.)"""
+    from granstat import kernels
+    from granstat.engine import _grains, _run, initial_gas, kernel_settings
+
+    ends = {}
+    for fast in (False, True):
+        params = PackingParams(n=600, width=24.0, fast_skin=2.0 if fast else 0.3)
+        pos, vel, radius = initial_gas(params, np.random.default_rng(12))
+        vel[:, 1] -= 15.0
+        g = _grains(pos, vel, radius, params)
+        settings = kernel_settings(params, dt=params.dt, max_steps=int(3.0 / params.dt), static_criterion=False)
+        settings = settings._replace(free_fall_frame=fast, relist=fast)
+        state = kernels.new_state(params.dt, 0.0)
+        assert _run(g, settings, state, 16 * params.n) == kernels.Status.STEP_CAP
+        ends[fast] = (np.column_stack([g.x % params.width, g.z]), state[0].copy())
+    (a, plain), (b, fast) = ends[False], ends[True]
+    assert (a[:, 1] < 5.0).sum() > 50  # a pile on the floor
+    assert fast["frame_builds"] > 10 and fast["relists"] > 200 and plain["relists"] == plain["frame_builds"] == 0
+    assert fast["rebuilds"] < 0.1 * plain["rebuilds"]
+    assert np.abs(a - b).max() < 1e-8
 
 
 def test_the_feed_carries_the_gas_rigidly_and_releases_it_above_the_deposit():

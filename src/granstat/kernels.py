@@ -15,9 +15,13 @@ Structures
   (image shift, sum of radii, Hertz prefactor) and each particle's *reach*, how far it may move
   before the list must be rebuilt: half the skin, or for a particle moving faster than
   :data:`FALL_SPEED` at the rebuild the distance it moves in :data:`REACH_STEPS` steps, up to half
-  of ``fast_skin`` (see :func:`build_neighbors`).  The same
+  of ``fast_skin`` (see :func:`build_neighbors`); for a grain of a gas that falls all at once, a
+  reach measured from a common free fall (the *free-fall frame*).  The pairs of the particles
+  re-listed since the last build (:func:`relist`) follow the rows.  The same
   structure holds the *contact list* compacted from it (:func:`contact_list`), on which the
   force loop runs.
+* :class:`Cells`, :class:`Relisting` -- the cell list of the last build and the scratch with
+  which :func:`relist` finds a particle's partners.
 * :class:`Feed` -- the grains still carried down by the feed, the heights at which it took them,
   and the velocities they get when they are released (the ``feed`` deposition,
   :mod:`granstat.engine`).
@@ -42,6 +46,13 @@ would have added ``+0.0`` and the pairs keep their order, so the forces are the 
 index range (a fed gas is indexed bottom-up) that every loop leaves out until the next rebuild
 (:func:`run`); a carried grain's height is ``z_start - feed_drop`` whether it is frozen or not,
 so when a frozen grain is brought up to date changes no bit either.
+
+The ``fall`` deposition (a gas falling all at once) adds two things to the list, both changing
+the order of the force sums and so the trajectory's last bits, not its forces (tested against
+the plain list): the grains falling with the gas get their reach in a free-fall frame, where
+they move at their gas velocities only (:func:`build_neighbors`), and a rebuild that a few
+particles call for -- a grain striking the deposit, a grain struck -- re-lists only them
+(:func:`relist`): a full build every few dozen steps becomes one every hundred or so.
 
 Forces and the time step are documented in :mod:`granstat.engine`; the shared physics (the Hertz
 prefactor, the reduced radius, the periodic minimum image) are the functions of
@@ -113,7 +124,8 @@ class Grains(NamedTuple):
 
 
 class VerletList(NamedTuple):
-    """Verlet list: the partners of ``i`` are ``j[start[i]:start[i + 1]]``, each pair listed once."""
+    """Verlet list: the partners of ``i`` are ``j[start[i]:start[i + 1]]``, each pair listed once,
+    and the ``n_tail[0]`` pairs from ``start[N]`` on, re-listed since (:func:`relist`)."""
 
     start: np.ndarray
     """Offsets of each particle's partners, ``uint64``."""
@@ -140,6 +152,17 @@ class VerletList(NamedTuple):
     everything else to have a partner, or be released, before the next rebuild -- and the force
     loop skips them (their force stays zero).  :func:`build_neighbors` sets it to N, :func:`run`
     lowers it (:func:`_frozen_from`)."""
+    in_frame: np.ndarray
+    """Per particle (length N, ``1.0`` or ``0.0``): whether its reach is measured in the
+    *free-fall frame* (a grain falling with the gas, :func:`build_neighbors`) instead of the lab's."""
+    frame: np.ndarray
+    """Shape (2,): the free-fall frame's vertical velocity when the list was made and its
+    *margin*, how far the frame may move relative to the lab before the list is stale (``inf``
+    without a grain in the frame).  A pair of a grain in the frame and one in the lab is listed
+    if closer than ``r_i + r_j + reach_i + reach_j + margin``."""
+    n_tail: np.ndarray
+    """Shape (1,): the pairs listed after the rows, ``i[k], j[k]`` for ``start[N] <= k <
+    start[N] + n_tail[0]`` (:func:`relist`; zero after a build)."""
 
 
 class Feed(NamedTuple):
@@ -200,6 +223,12 @@ class KernelSettings(NamedTuple):
     """Pairs of carried grains higher than this above the release level are left out of the
     Verlet list (they move rigidly; ``inf`` lists them all, as :func:`run` gives the same
     trajectory either way)."""
+    free_fall_frame: bool
+    """Measure the reach of the grains that fall with the gas from a common free fall
+    (:func:`build_neighbors`): the ``fall`` deposition, whose gas falls all at once."""
+    relist: bool
+    """When a few particles have moved further than their reach, re-list them alone
+    (:func:`relist`) instead of rebuilding the Verlet list."""
     fire: bool
     """The ``fire`` protocol: FIRE takes over once the deposit has settled."""
     settle_ke: float
@@ -229,6 +258,8 @@ KERNEL_STATE = np.dtype([
     ("n_positive", np.int64),
     ("rebuilds", np.int64),
     ("compactions", np.int64),
+    ("relists", np.int64),
+    ("frame_builds", np.int64),
     ("contact_steps", np.int64),
     ("fire_start", np.int64),
     ("fall_end", np.int64),
@@ -241,7 +272,7 @@ KERNEL_STATE = np.dtype([
 """The stepping loop's mutable state (a record array of length 1): step ``dt``, FIRE's ``alpha``,
 the last static measures (kinetic energy per particle, max force residual), the step counter,
 the :class:`Phase`, the number of consecutive checks that held, FIRE's count of downhill steps,
-the Verlet-list rebuilds, the compactions of the contact list and the steps whose forces
+the Verlet-list rebuilds (``frame_builds`` of them with a free-fall frame), its partial ones (:func:`relist`), the compactions of the contact list and the steps whose forces
 ran on it (:func:`contact_list`), the step at which FIRE started, the first check at which no particle
 fell faster than :data:`FALL_SPEED` (the end of the fall; a diagnostic), whether a call returned
 between drift and force (:attr:`Status.NB_OVERFLOW`), the number of grains the :class:`Feed`
@@ -265,12 +296,30 @@ def verlet_buffers(n: int, capacity: int) -> VerletList:
     """Empty Verlet-list buffers for ``n`` particles and at most ``capacity`` pairs."""
     return VerletList(np.zeros(n + 1, np.uint64), np.zeros(capacity, np.uint32), np.zeros(capacity),
                       np.zeros(capacity), np.zeros(capacity), np.zeros(n), np.zeros(capacity, np.uint32),
-                      np.zeros((6, capacity)), np.full(1, n, np.int64))
+                      np.zeros((6, capacity)), np.full(1, n, np.int64), np.zeros(n), np.array([0.0, np.inf]),
+                      np.zeros(1, np.int64))
 
+
+FALL_SPEED = math.sqrt(2.0 * units.GRAVITY)
+"""Speed of a free fall through one diameter: the fall of the gas has ended at the first check
+at which no particle falls faster (``fall_end`` of :data:`KERNEL_STATE`)."""
 
 REACH_STEPS = 40
 """A fast particle's reach in the Verlet list is the distance it moves in this many steps at its
 speed at the rebuild, between ``skin / 2`` and ``fast_skin / 2`` (:func:`build_neighbors`)."""
+
+
+FRAME_MARGIN = 3.0
+"""How far the free-fall frame may move relative to the lab, in mean diameters, before the
+pairs of the two frames must be listed again (a full build; :func:`build_neighbors`)."""
+FRAME_SPEED = 2.0 * FALL_SPEED
+"""A grain moving within this speed of the free-fall frame falls with the gas (:func:`_free_fall_frame`)."""
+FRAME_FALL = 4.0 * FALL_SPEED
+"""The free-fall frame is used only while the gas falls faster than this: slower, a common
+motion is rather that of a deposit (which may sink or bounce as a whole) than a free fall."""
+FRAME_REACH = 0.5
+"""The reach of a grain in the free-fall frame, in mean diameters (at least ``skin / 2``, at most
+the longest reach): it moves in the frame at its gas velocity (:func:`build_neighbors`)."""
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -284,13 +333,166 @@ def _top_of_open(z, carried, carried_above):
     return z_open
 
 
+@numba.njit(inline="always")
+def _list_pair(nb, k, i, j, shift, ri, rj, e_star):
+    """Write the pair ``(i, j)`` with its image shift and constants into slot ``k`` of ``nb``."""
+    nb.i[k] = i
+    nb.j[k] = j
+    nb.shift[k] = shift
+    nb.sum_radii[k] = ri + rj
+    nb.kn[k] = hertz_prefactor(e_star, reduced_radius(ri, rj))
+
+
+@numba.njit(inline="always")
+def _copy_pair(src, a, dst, k):
+    """Copy pair ``a`` of the list ``src`` into slot ``k`` of ``dst``."""
+    dst.i[k] = src.i[a]
+    dst.j[k] = src.j[a]
+    dst.shift[k] = src.shift[a]
+    dst.sum_radii[k] = src.sum_radii[a]
+    dst.kn[k] = src.kn[a]
+
+
+@numba.njit(inline="always")
+def _cell_run(run, row, lo, hi, ncx, width):
+    """The cells of columns ``lo..hi`` of the row of cells starting at cell ``row`` (``lo >= -ncx``,
+    ``hi < 2 ncx``: at most one period beyond the box) as three runs of contiguous cells -- the
+    columns wrapped from the left, those in the box, those wrapped from the right, in this
+    order -- with their image shift: run ``run`` is the cells ``c0..c1`` (none if ``c1 < c0``)."""
+    if run == 0:
+        if lo >= 0:
+            return row, row - 1, 0.0
+        return row + lo + ncx, row + ncx - 1, -width
+    if run == 1:
+        return row + max(lo, 0), row + min(hi, ncx - 1), 0.0
+    if hi < ncx:
+        return row, row - 1, 0.0
+    return row, row + hi - ncx, width
+
+
 @numba.njit(cache=True, error_model="numpy")
-def build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, carried, carried_above):
+def _free_fall_frame(g, nb, carried, cx, cz, ncx, ncz, cell, k_max, band):
+    """Choose the grains of the free-fall frame (:func:`build_neighbors`); returns how many.
+
+    The frame's velocity is vertical: the mean ``v_z`` of the free grains within
+    :data:`FALL_SPEED` of the commonest fall speed (the fullest of the bins of width
+    :data:`FALL_SPEED` of the ``v_z`` below ``-FALL_SPEED``, ``nb.frame[0]``), and there is a
+    frame only if it falls faster than :data:`FRAME_FALL`.  A grain is in the frame
+    (``nb.in_frame``) if it moves within :data:`FRAME_SPEED` of it and lies further than ``band``
+    (the longest cutoff of a pair of the two frames) above the floor and, as far as the cells
+    within ``band`` tell, from every grain that does not: a grain about to strike the deposit then
+    stays in the lab frame, where its impact spends its own reach, not the frame's."""
+    vx, vz, z, r = g.vx, g.vz, g.z, g.radius
+    in_frame = nb.in_frame
+    n = z.shape[0]
+    nb.frame[0] = 0.0
+    for i in range(n):
+        in_frame[i] = 0.0
+    v_low = 0.0
+    for i in range(n):
+        if not carried[i] and vz[i] < v_low:
+            v_low = vz[i]
+    nbins = int(-v_low / FALL_SPEED)  # bin b holds -(b + 1) FALL_SPEED <= v_z < -b FALL_SPEED
+    if nbins < 2:
+        return 0
+    counts = np.zeros(nbins + 1, dtype=np.int64)
+    for i in range(n):
+        if not carried[i] and vz[i] < -FALL_SPEED:
+            counts[min(int(-vz[i] / FALL_SPEED), nbins)] += 1
+    fullest = 1
+    for b in range(2, nbins + 1):
+        if counts[b] > counts[fullest]:
+            fullest = b
+    v_mode = -(fullest + 0.5) * FALL_SPEED
+    total = 0.0
+    count = 0
+    for i in range(n):
+        if not carried[i] and abs(vz[i] - v_mode) < FALL_SPEED:
+            total += vz[i]
+            count += 1
+    v_frame = total / count  # count >= counts[fullest] > 0
+    if not v_frame < -FRAME_FALL:
+        return 0
+    # the grains that move with neither frame, counted per cell and per row of cells
+    slow2 = FRAME_SPEED * FRAME_SPEED
+    other = np.zeros(ncx * ncz, dtype=np.int32)
+    other_rows = np.zeros(ncz + 1, dtype=np.int64)
+    for i in range(n):
+        dvz = vz[i] - v_frame
+        if carried[i] or not vx[i] * vx[i] + dvz * dvz < slow2:
+            other[cz[i] * ncx + cx[i]] += 1
+            other_rows[cz[i] + 1] = 1
+        elif z[i] - r[i] > band:
+            in_frame[i] = 1.0  # a candidate, until the test of its neighbouring cells below
+    for c in range(ncz):
+        other_rows[c + 1] += other_rows[c]
+    k_band = min(math.ceil(band / cell), k_max)
+    n_frame = 0
+    for i in range(n):
+        if in_frame[i] == 0.0:
+            continue
+        lo = max(cz[i] - k_band, 0)
+        hi = min(cz[i] + k_band, ncz - 1)
+        near = False
+        if other_rows[hi + 1] != other_rows[lo]:
+            for jz in range(lo, hi + 1):
+                if other_rows[jz + 1] == other_rows[jz]:
+                    continue
+                for d in range(-k_band, k_band + 1):
+                    jx = cx[i] + d
+                    if jx < 0:
+                        jx += ncx
+                    elif jx >= ncx:
+                        jx -= ncx
+                    if other[jz * ncx + jx] != 0:
+                        near = True
+                        break
+                if near:
+                    break
+        if near:
+            in_frame[i] = 0.0
+        else:
+            n_frame += 1
+    if n_frame > 0:
+        nb.frame[0] = v_frame
+    return n_frame
+
+
+class Cells(NamedTuple):
+    """The cell list a Verlet list was built from (:func:`build_neighbors`), kept for
+    :func:`relist`: the members of cell ``c`` are ``members[start[c]:start[c + 1]]`` (in
+    descending index order), cells ``iz * ncx + ix``, the particles' cells ``cx, cz``, at their
+    positions at the build."""
+
+    start: np.ndarray
+    members: np.ndarray
+    cx: np.ndarray
+    cz: np.ndarray
+    geometry: np.ndarray
+    """``z_lo`` (the bottom of the lowest row), the row height ``cell``, the column width ``cw``,
+    ``ncx``, ``ncz``, ``r_max``, the longest reach allowed (``fast_skin / 2`` or shorter, in a
+    narrow box), the widest scan in columns ``k_max``, the longest reach of any particle
+    now (raised by :func:`relist`) and the reach of a grain in the free-fall frame."""
+
+
+@numba.njit(cache=True, error_model="numpy")
+def build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, carried, carried_above,
+                    free_fall_frame=False):
+    """Verlet list from a cell list (:func:`_build_neighbors`); returns the number of pairs, or -1
+    if the buffers of ``nb`` are too small."""
+    return _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, carried, carried_above,
+                            free_fall_frame)[0]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, carried, carried_above,
+                     free_fall_frame):
     """Verlet list from a cell list; periodic in x.
 
     Wraps ``x`` into [0, width) first and stores each pair's lateral image shift, so the list
     stays valid while no particle has moved further than its reach (:class:`VerletList`).
-    Returns the number of pairs, or -1 if the buffers of ``nb`` are too small.
+    Returns the number of pairs, or -1 if the buffers of ``nb`` are too small, and the
+    :class:`Cells`.
 
     Reach: ``skin / 2``; for a particle moving faster than :data:`FALL_SPEED` (a *fast* one), the
     distance it moves in :data:`REACH_STEPS` steps of ``dt`` at its speed, at least ``skin / 2``
@@ -313,6 +515,22 @@ def build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, car
     is not listed: the feed moves them rigidly, so they cannot touch while both are carried (the
     stepping loop rebuilds the list before either can be released, :func:`run`).  Pass no carried
     grain for a plain list.
+
+    The free-fall frame (``free_fall_frame``): a gas that falls all at once moves, grain for grain,
+    with a common free fall, and two of its grains approach each other only at their gas
+    velocities.  The grains falling with the gas (:func:`_free_fall_frame`) then have the reach
+    :data:`FRAME_REACH` measured from the frame, which starts at the gas's velocity at the rebuild
+    and falls freely (:func:`run` follows it); they list their pairs among themselves (each under
+    the lower index, from the cells within ``2 (r_max + FRAME_REACH)``), and their pairs with
+    every grain of the lab frame -- found from their side, in the rows of cells within ``2 r_max
+    + FRAME_REACH + max(reach) + margin`` that hold a lab grain -- with the frame's *margin*
+    (:data:`FRAME_MARGIN`) added to the cutoff (``VerletList.frame``).  The list then holds while
+    no grain has moved further than its reach in its frame and the frame no further than its
+    margin, whatever the frame's motion: a frame that falls differently from a grain only makes
+    that grain leave its reach sooner.  Without it every falling grain scans the wide cells of a
+    fast one, and its pairs with its neighbours in the gas, listed at the fast reach, fill the
+    force loop; and a grain of the gas leaves a reach measured in the lab within a few dozen
+    steps, all of them at once.
     """
     x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius
     reach = nb.reach
@@ -381,6 +599,52 @@ def build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, car
         c = cz[i] * ncx + cx[i]
         members[fill[c]] = i
         fill[c] += np.uint64(1)
+    in_frame = nb.in_frame
+    frame_reach = max(min(FRAME_REACH, fast_reach), slow_reach)
+    margin = 0.0
+    if free_fall_frame:
+        # no scan may wrap onto a column of cells twice
+        margin = min(FRAME_MARGIN, k_max * cell - (2.0 * r_max + frame_reach + fast_reach))
+    n_frame = 0
+    if margin > slow_reach:
+        n_frame = _free_fall_frame(g, nb, carried, cx, cz, ncx, ncz, cell, k_max,
+                                   2.0 * r_max + frame_reach + fast_reach + margin)
+    else:
+        for i in range(n):
+            in_frame[i] = 0.0
+        nb.frame[0] = 0.0
+    nb.frame[1] = np.inf
+    if n_frame > 0:
+        nb.frame[1] = margin
+        n_fast = 0
+        for i in range(n):
+            if in_frame[i] != 0.0:
+                reach[i] = frame_reach
+            elif reach[i] > slow_reach:
+                n_fast += 1
+    # the rows of cells that hold a grain of the lab frame, as a running count from the bottom
+    lab_rows = np.zeros(ncz + 1, dtype=np.int64)
+    lab_reach = slow_reach
+    if n_frame > 0:
+        for i in range(n):
+            if in_frame[i] == 0.0:
+                lab_rows[cz[i] + 1] = 1
+                if reach[i] > lab_reach:
+                    lab_reach = reach[i]
+        for c in range(ncz):
+            lab_rows[c + 1] += lab_rows[c]
+    # widened against the rounding of the cell bounds, as fast_cutoff below
+    cross_cutoff = (2.0 * r_max + frame_reach + lab_reach + margin) * (1.0 + 1e-12) + 1e-9
+    k_cross = min(math.ceil(cross_cutoff / cell), k_max)
+    frame_cutoff = (2.0 * (r_max + frame_reach)) * (1.0 + 1e-12) + 1e-9
+    k_frame = min(math.ceil(frame_cutoff / cell), k_max)
+    h_max = slow_reach
+    for i in range(n):
+        if reach[i] > h_max:
+            h_max = reach[i]
+    cells = Cells(cell_start, members, cx, cz,
+                  np.array([z_lo, cell, cw, ncx, ncz, r_max, fast_reach, k_max, h_max, frame_reach]))
+    nb.n_tail[0] = 0
     # above[c]: how many members of cell c have an index above the particle being scanned (the
     # first ones: a cell lists its members in descending order), kept as i rises
     above = np.empty(ncell, dtype=np.uint64)
@@ -402,11 +666,61 @@ def build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, car
         rigid_i = carried[i] and zi > carried_above
         if rigid_i and zi - z_open > ri + reach_i + beyond:
             continue
-        # the two scans below share their last lines (list the pair if near) written out twice:
-        # a numba helper taking the arrays costs more than the scan itself (reference counting)
+        if in_frame[i] != 0.0:
+            # falling with the gas: the members j > i of the frame within 2 (r_max + frame_reach)
+            lo = max(cx[i] - k_frame, math.floor((xi - frame_cutoff) / cw))
+            hi = min(cx[i] + k_frame, math.floor((xi + frame_cutoff) / cw))
+            for jz in range(max(cz[i] - k_frame, 0), min(cz[i] + k_frame, ncz - 1) + 1):
+                row_bottom = z_lo + jz * cell
+                if max(row_bottom - zi, zi - (row_bottom + cell)) > frame_cutoff:
+                    continue
+                row = jz * ncx
+                for run in range(3):
+                    c0, c1, shift = _cell_run(run, row, lo, hi, ncx, width)
+                    for a in range(cell_start[c0], cell_start[c1 + 1]):
+                        j = members[a]
+                        if j <= i or in_frame[j] == 0.0:
+                            continue  # listed under j, or a lab grain: the scan below
+                        dx = x[j] + shift - xi
+                        dz = z[j] - zi
+                        rc = ri + r[j] + (reach_i + reach[j])
+                        if dx * dx + dz * dz < rc * rc:
+                            if k >= cap:
+                                return -1, cells
+                            _list_pair(nb, k, i, j, shift, ri, r[j], e_star)
+                            k += 1
+            # and every lab grain within the cross cutoff, in the rows that hold one
+            lo_row = max(cz[i] - k_cross, 0)
+            hi_row = min(cz[i] + k_cross, ncz - 1)
+            if lab_rows[hi_row + 1] == lab_rows[lo_row]:
+                continue
+            lo = max(cx[i] - k_cross, math.floor((xi - cross_cutoff) / cw))
+            hi = min(cx[i] + k_cross, math.floor((xi + cross_cutoff) / cw))
+            for jz in range(lo_row, hi_row + 1):
+                if lab_rows[jz + 1] == lab_rows[jz]:
+                    continue
+                row_bottom = z_lo + jz * cell
+                if max(row_bottom - zi, zi - (row_bottom + cell)) > cross_cutoff:
+                    continue
+                row = jz * ncx
+                for run in range(3):
+                    c0, c1, shift = _cell_run(run, row, lo, hi, ncx, width)
+                    for a in range(cell_start[c0], cell_start[c1 + 1]):
+                        j = members[a]
+                        if in_frame[j] != 0.0:
+                            continue
+                        dx = x[j] + shift - xi
+                        dz = z[j] - zi
+                        rc = ri + r[j] + (reach_i + reach[j] + margin)
+                        if dx * dx + dz * dz < rc * rc:
+                            if k >= cap:
+                                return -1, cells
+                            _list_pair(nb, k, i, j, shift, ri, r[j], e_star)
+                            k += 1
+            continue
         if not fast_i:
             # cell by cell, the members j > i of each
-            plain = n_fast == 0 and not rigid_i
+            plain = n_fast == 0 and n_frame == 0 and not rigid_i
             for dzc in range(-1, 2):
                 jz = cz[i] + dzc
                 if jz < 0 or jz >= ncz:
@@ -425,8 +739,8 @@ def build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, car
                     for a in range(cell_start[c], cell_start[c] + above[c]):
                         j = members[a]
                         if not plain:
-                            if reach[j] > slow_reach:
-                                continue  # listed under the fast j
+                            if reach[j] > slow_reach or in_frame[j] != 0.0:
+                                continue  # listed under the fast j, or under j in the free-fall frame
                             if rigid_i and carried[j] and z[j] > carried_above:
                                 continue  # moved together by the feed
                         dx = x[j] + shift - xi
@@ -434,12 +748,8 @@ def build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, car
                         rc = ri + r[j] + (reach_i + reach[j])
                         if dx * dx + dz * dz < rc * rc:
                             if k >= cap:
-                                return -1
-                            nb.i[k] = i
-                            nb.j[k] = j
-                            nb.shift[k] = shift
-                            nb.sum_radii[k] = ri + r[j]
-                            nb.kn[k] = hertz_prefactor(e_star, reduced_radius(ri, r[j]))
+                                return -1, cells
+                            _list_pair(nb, k, i, j, shift, ri, r[j], e_star)
                             k += 1
             continue
         # a fast particle lists its pairs with every particle of a shorter reach (and with those
@@ -463,20 +773,12 @@ def build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, car
                 continue
             row = jz * ncx
             for run in range(3):
-                if run == 0:
-                    if lo >= 0:
-                        continue
-                    c0, c1, shift = row + lo + ncx, row + ncx - 1, -width
-                elif run == 1:
-                    c0, c1, shift = row + max(lo, 0), row + min(hi, ncx - 1), 0.0
-                else:
-                    if hi < ncx:
-                        continue
-                    c0, c1, shift = row, row + hi - ncx, width
+                c0, c1, shift = _cell_run(run, row, lo, hi, ncx, width)
                 for a in range(cell_start[c0], cell_start[c1 + 1]):
                     j = members[a]
-                    # every partner of a shorter reach, and those of the same reach j > i
-                    if reach[j] > reach_i or (reach[j] == reach_i and j <= i):
+                    # every partner of a shorter reach, and those of the same reach j > i (not
+                    # one in the free-fall frame: it lists its pairs with the lab)
+                    if reach[j] > reach_i or (reach[j] == reach_i and j <= i) or in_frame[j] != 0.0:
                         continue
                     if rigid_i and carried[j] and z[j] > carried_above:
                         continue  # moved together by the feed
@@ -485,15 +787,227 @@ def build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, car
                     rc = ri + r[j] + (reach_i + reach[j])
                     if dx * dx + dz * dz < rc * rc:
                         if k >= cap:
-                            return -1
-                        nb.i[k] = i
-                        nb.j[k] = j
-                        nb.shift[k] = shift
-                        nb.sum_radii[k] = ri + r[j]
-                        nb.kn[k] = hertz_prefactor(e_star, reduced_radius(ri, r[j]))
+                            return -1, cells
+                        _list_pair(nb, k, i, j, shift, ri, r[j], e_star)
                         k += 1
     nb.start[n] = k
-    return k
+    return k, cells
+
+
+RELIST_MAX = 64
+"""A rebuild of the Verlet list re-lists only the particles that have moved further than their
+reach (:func:`relist`) if there are at most this many, and while the particles re-listed since
+the last full build are at most a quarter of all (:func:`run`)."""
+
+
+class Relisting(NamedTuple):
+    """Scratch of :func:`relist`, kept by the stepping loop between two full builds.
+
+    The pairs of a particle are found in its row, through ``by_partner`` (the rows' pairs
+    counting-sorted by partner, made at the first re-listing after a build) and, for the pairs
+    listed after the rows, in a chain through ``tail_next`` from ``tail_head``."""
+
+    by_partner_start: np.ndarray
+    """Length N + 1: the pairs of the rows whose partner ``j`` is ``q`` are
+    ``by_partner[by_partner_start[q]:by_partner_start[q + 1]]``."""
+    by_partner: np.ndarray
+    """Pair slots of the rows, sorted by partner."""
+    tail_head: np.ndarray
+    """Per particle: its first pair after the rows (index from ``start[N]``), or -1."""
+    tail_next: np.ndarray
+    """Per pair after the rows, ``2 t`` for its particle ``i`` and ``2 t + 1`` for ``j``: the next
+    pair of that particle, or -1."""
+    mark: np.ndarray
+    """Per particle: the ``stamp`` of the last particle re-listed that it is a partner of."""
+    relisted: np.ndarray
+    """The particles re-listed since the last build, in the order of their first re-listing
+    (``counts[0]`` of them)."""
+    is_relisted: np.ndarray
+    counts: np.ndarray
+    """``[particles re-listed, stamp, whether by_partner is made, whether the last call took a
+    grain out of the free-fall frame]``."""
+
+
+@numba.njit(cache=True, error_model="numpy")
+def relisting_buffers(n, capacity):
+    """Empty :class:`Relisting` scratch for ``n`` particles and a Verlet list of ``capacity`` pairs."""
+    return Relisting(np.zeros(n + 1, np.int64), np.zeros(capacity, np.int64), np.full(n, -1, np.int64),
+                     np.full(2 * capacity, -1, np.int64), np.full(n, -1, np.int64), np.zeros(n, np.int64),
+                     np.zeros(n, np.bool_), np.zeros(4, np.int64))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _fresh_relisting(nb, rl, n):
+    """Reset ``rl`` after a full build: no particle re-listed, no pair after the rows, and the
+    rows' pairs sorted by partner."""
+    for a in range(rl.counts[0]):
+        rl.is_relisted[rl.relisted[a]] = False
+    rl.counts[0] = 0
+    for q in range(n + 1):
+        rl.by_partner_start[q] = 0
+    for q in range(n):
+        rl.tail_head[q] = -1
+    npairs = nb.start[n]
+    for k in range(npairs):
+        rl.by_partner_start[nb.j[k] + 1] += 1
+    for q in range(n):
+        rl.by_partner_start[q + 1] += rl.by_partner_start[q]
+    fill = rl.by_partner_start[:-1].copy()
+    for k in range(npairs):
+        q = nb.j[k]
+        rl.by_partner[fill[q]] = k
+        fill[q] += 1
+    rl.counts[2] = 1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _list_tail_pair(nb, rl, i, j, shift, ri, rj, e_star):
+    """Append the pair ``(i, j)`` after the rows and chain it to both; ``False`` if full."""
+    n = rl.tail_head.shape[0]
+    t = nb.n_tail[0]
+    k = nb.start[n] + t
+    if k >= nb.j.shape[0]:
+        return False
+    _list_pair(nb, k, i, j, shift, ri, rj, e_star)
+    rl.tail_next[2 * t] = rl.tail_head[i]
+    rl.tail_head[i] = t
+    rl.tail_next[2 * t + 1] = rl.tail_head[j]
+    rl.tail_head[j] = t
+    nb.n_tail[0] = t + 1
+    return True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def relist(g, nb, cells, rl, over, n_over, x_ref, z_ref, dt, skin, width, e_star, frame_vz, frame_dz):
+    """Re-list the particles ``over[:n_over]`` (ascending), which have moved further than their
+    reach, instead of rebuilding the whole Verlet list; returns ``False`` -- and a full build is
+    due -- if a buffer is full or a scan would be wider than the cells allow.
+
+    The list holds every pair closer than ``r_i + r_j + reach_i + reach_j`` (plus the free-fall
+    frame's margin for a pair of the two frames, :func:`build_neighbors`) at the particles'
+    *reference* positions ``x_ref, z_ref``, their positions when they were last listed, in their
+    frames, so a pair that is not listed cannot touch while each particle is within its reach of
+    its reference.  Re-listing ``s`` keeps that: its reference becomes its position now -- in the
+    free-fall frame, which falls at ``frame_vz`` and has fallen ``frame_dz`` since the build, if
+    it was in it and still moves within :data:`FRAME_SPEED` of it (its reach stays
+    :data:`FRAME_REACH`), else in the lab frame with its reach set from its speed as at a build
+    (``rl.counts[3]`` says whether a grain left the frame) -- and every pair it
+    makes under the rule at the new reference -- with the
+    particles in the cells of the build at their references, and with those re-listed since,
+    explicitly -- that is not listed yet is added after the rows (``nb.n_tail``).  A pair listed
+    before stays (it adds ``+0.0`` while apart), so each pair is listed once.  Deterministic: the
+    same state gives the same list, in the same order."""
+    x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius
+    n = x.shape[0]
+    geo = cells.geometry
+    z_lo, cell, cw = geo[0], geo[1], geo[2]
+    ncx, ncz = int(geo[3]), int(geo[4])
+    r_max, fast_reach, k_max = geo[5], geo[6], int(geo[7])
+    slow_reach = 0.5 * skin
+    in_frame = nb.in_frame
+    reach = nb.reach
+    margin = nb.frame[1]
+    cross = margin if margin < np.inf else 0.0  # no grain in the frame: no pair of two frames
+    if rl.counts[2] == 0:
+        _fresh_relisting(nb, rl, n)
+    fast_v2 = FALL_SPEED * FALL_SPEED
+    span = REACH_STEPS * dt
+    tail_max = max(nb.start[n] // 4, 64)  # beyond it the force loop would pay more than a build
+    rl.counts[3] = 0
+    for a in range(n_over):
+        s = over[a]
+        if (rl.counts[0] >= n // 4 and not rl.is_relisted[s]) or nb.n_tail[0] > tail_max:
+            return False
+        xs = x[s]
+        zs = z[s]
+        h = slow_reach
+        dvz = vz[s] - frame_vz
+        if in_frame[s] != 0.0 and vx[s] * vx[s] + dvz * dvz < FRAME_SPEED * FRAME_SPEED:
+            zs -= frame_dz  # still falling with the gas: its reference in the frame
+            h = geo[9]
+        else:
+            if in_frame[s] != 0.0:
+                rl.counts[3] = 1
+            in_frame[s] = 0.0
+            v2 = vx[s] * vx[s] + vz[s] * vz[s]
+            if fast_reach > slow_reach and v2 > fast_v2:
+                h = min(max(span * math.sqrt(v2), slow_reach), fast_reach)
+        frame_s = in_frame[s]
+        reach[s] = h
+        if h > geo[8]:
+            geo[8] = h
+        cutoff = (2.0 * r_max + h + geo[8] + cross) * (1.0 + 1e-12) + 1e-9
+        k_scan = math.ceil(cutoff / cell)
+        if k_scan > k_max:
+            return False
+        x_ref[s] = xs
+        z_ref[s] = zs
+        if not rl.is_relisted[s]:
+            rl.is_relisted[s] = True
+            rl.relisted[rl.counts[0]] = s
+            rl.counts[0] += 1
+        # mark the partners s has
+        rl.counts[1] += 1
+        stamp = rl.counts[1]
+        for k in range(nb.start[s], nb.start[s + 1]):
+            rl.mark[nb.j[k]] = stamp
+        for b in range(rl.by_partner_start[s], rl.by_partner_start[s + 1]):
+            rl.mark[nb.i[rl.by_partner[b]]] = stamp
+        t = rl.tail_head[s]
+        tail = nb.start[n]
+        while t >= 0:
+            if nb.i[tail + t] == s:
+                rl.mark[nb.j[tail + t]] = stamp
+                t = rl.tail_next[2 * t]
+            else:
+                rl.mark[nb.i[tail + t]] = stamp
+                t = rl.tail_next[2 * t + 1]
+        rl.mark[s] = stamp
+        rs = r[s]
+        # its reference in the box, and the whole periods between (the cells' frame)
+        m = math.floor(xs / width)
+        xw = xs - m * width
+        period = m * width
+        ix = min(max(int(xw / cw), 0), ncx - 1)
+        iz = int(math.floor((zs - z_lo) / cell))
+        lo = max(ix - k_scan, math.floor((xw - cutoff) / cw))
+        hi = min(ix + k_scan, math.floor((xw + cutoff) / cw))
+        for jz in range(max(iz - k_scan, 0), min(iz + k_scan, ncz - 1) + 1):
+            row_bottom = z_lo + jz * cell
+            if max(row_bottom - zs, zs - (row_bottom + cell)) > cutoff:
+                continue
+            row = jz * ncx
+            for run in range(3):
+                c0, c1, shift = _cell_run(run, row, lo, hi, ncx, width)
+                for c in range(cells.start[c0], cells.start[c1 + 1]):
+                    j = cells.members[c]
+                    if rl.mark[j] == stamp or rl.is_relisted[j]:
+                        continue  # listed already, or re-listed: its reference is not in the cells
+                    dx = x_ref[j] + shift - xw
+                    dz = z_ref[j] - zs
+                    rc = rs + r[j] + (h + reach[j])
+                    if in_frame[j] != frame_s:
+                        rc += cross
+                    if dx * dx + dz * dz < rc * rc:
+                        if not _list_tail_pair(nb, rl, s, j, shift + period, rs, r[j], e_star):
+                            return False
+                        rl.mark[j] = stamp
+        for b in range(rl.counts[0]):
+            j = rl.relisted[b]
+            if rl.mark[j] == stamp:
+                continue
+            dxi = x_ref[j] - xs
+            shift = -width * math.floor(dxi / width + 0.5)
+            dx = dxi + shift
+            dz = z_ref[j] - zs
+            rc = rs + r[j] + (h + reach[j])
+            if in_frame[j] != frame_s:
+                rc += cross
+            if dx * dx + dz * dz < rc * rc:
+                if not _list_tail_pair(nb, rl, s, j, shift, rs, r[j], e_star):
+                    return False
+                rl.mark[j] = stamp
+    return True
 
 
 CONTACT_SKIN = 0.05
@@ -515,11 +1029,12 @@ def contact_buffers(nb):
     n = nb.reach.shape[0]
     cap = nb.j.shape[0]
     return VerletList(np.zeros(n + 1, np.uint64), np.zeros(cap, np.uint32), np.zeros(cap), np.zeros(cap),
-                      np.zeros(cap), np.zeros(n), np.zeros(cap, np.uint32), nb.work, np.full(1, n, np.int64))
+                      np.zeros(cap), np.zeros(n), np.zeros(cap, np.uint32), nb.work, np.full(1, n, np.int64),
+                      nb.in_frame, np.array([0.0, np.inf]), np.zeros(1, np.int64))
 
 
 @numba.njit(cache=True, error_model="numpy")
-def contact_list(g, nb, near, dt, x_near, z_near, near2):
+def contact_list(g, nb, near, dt, x_near, z_near, near2, frame_vz=0.0):
     """Compact the Verlet list ``nb`` into the contact list ``near``: the pairs that can touch
     before some particle has moved further than its reach in ``near`` (:data:`CONTACT_STEPS`,
     :data:`CONTACT_SKIN`); the positions at which it was made go into ``x_near, z_near`` and the
@@ -531,43 +1046,83 @@ def contact_list(g, nb, near, dt, x_near, z_near, near2):
     skin of 0.3, and of 2 for a falling grain) than pairs that touch.  The pairs keep their order,
     and a pair of the Verlet list that does not touch adds ``+0.0`` to every sum (no partial sum
     of a force is ever ``-0.0``), so the forces are the same to the bit on either list (tested),
-    and which list the loop runs on changes nothing but the time."""
+    and which list the loop runs on changes nothing but the time.
+
+    A grain of the free-fall frame (``nb.in_frame``, :func:`build_neighbors`) has its reach from
+    its speed relative to the frame, which falls at ``frame_vz`` now, and a pair of the two frames
+    the contact list's margin, as far as the frame moves in :data:`CONTACT_STEPS` steps (at most
+    the Verlet list's), added to its cutoff (``near.frame``)."""
     x, z, vx, vz = g.x, g.z, g.vx, g.vz
     n = x.shape[0]
     h = near.reach
     h_min = 0.5 * CONTACT_SKIN
+    in_frame = nb.in_frame
     for i in range(n):
-        hi = CONTACT_STEPS * dt * math.sqrt(vx[i] * vx[i] + vz[i] * vz[i])
+        vzi = vz[i] - in_frame[i] * frame_vz  # - 0.0 in the lab frame: the same bits
+        hi = CONTACT_STEPS * dt * math.sqrt(vx[i] * vx[i] + vzi * vzi)
         hi = min(max(hi, h_min), nb.reach[i])
         h[i] = hi
         near2[i] = hi * hi
         x_near[i] = x[i]
         z_near[i] = z[i]
+    margin = nb.frame[1]
+    if margin < np.inf:
+        margin = min(max(CONTACT_STEPS * dt * abs(frame_vz), h_min), margin)
+    near.frame[0] = frame_vz
+    near.frame[1] = margin
     k = 0
     for i in range(n):
         near.start[i] = k
         xi = x[i]
         zi = z[i]
         hi = h[i]
+        fi = in_frame[i]
         for a in range(nb.start[i], nb.start[i + 1]):
             j = nb.j[a]
             dx = x[j] + nb.shift[a] - xi
             dz = z[j] - zi
             rc = nb.sum_radii[a] + (hi + h[j])
+            if fi != in_frame[j]:
+                rc += margin
             if dx * dx + dz * dz < rc * rc:
-                near.i[k] = i
-                near.j[k] = j
-                near.shift[k] = nb.shift[a]
-                near.sum_radii[k] = nb.sum_radii[a]
-                near.kn[k] = nb.kn[a]
+                _copy_pair(nb, a, near, k)
                 k += 1
     near.start[n] = k
     near.n_live[0] = nb.n_live[0]
-    if k >= CONTACT_FRACTION * nb.start[n]:
+    # the re-listed pairs after the rows (relist), also in their order
+    tail = nb.start[n]
+    for a in range(tail, tail + nb.n_tail[0]):
+        i = nb.i[a]
+        j = nb.j[a]
+        dx = x[j] + nb.shift[a] - x[i]
+        dz = z[j] - z[i]
+        rc = nb.sum_radii[a] + (h[i] + h[j])
+        if in_frame[i] != in_frame[j]:
+            rc += margin
+        if dx * dx + dz * dz < rc * rc:
+            _copy_pair(nb, a, near, k)
+            k += 1
+    near.n_tail[0] = k - near.start[n]
+    if k >= CONTACT_FRACTION * (tail + nb.n_tail[0]):
         for i in range(n):
             near2[i] = np.inf  # not worth it: the Verlet list until the next rebuild
+        near.frame[1] = np.inf
         return False
     return True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _extend_contacts(nb, near, tail_from):
+    """Append the pairs :func:`relist` added to ``nb`` from its ``tail_from``-th pair after the
+    rows to the contact list ``near``, all of them: a pair that is kept although it cannot touch
+    before the next compaction adds ``+0.0``, and the pairs ``near`` left out still cannot touch
+    before it."""
+    n = nb.reach.shape[0]
+    k = near.start[n] + near.n_tail[0]
+    for a in range(nb.start[n] + tail_from, nb.start[n] + nb.n_tail[0]):
+        _copy_pair(nb, a, near, k)
+        k += 1
+    near.n_tail[0] = k - near.start[n]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -586,12 +1141,12 @@ def forces(g, nb, a_damp, a_floor, fx, fz):
     branchy loop and is summed in the same order, so the trajectory is the same to the bit; a pair
     that does not touch adds ``+0.0``, which changes no sum.
     """
-    npairs = nb.start[g.x.shape[0]]
+    npairs = nb.start[g.x.shape[0]] + nb.n_tail[0]
     w = nb.work
     _pair_separations(g.x, g.z, g.vx, g.vz, nb.i, nb.j, nb.shift, npairs, w[0], w[1], w[2], w[3], a_damp != 0.0)
     _pair_forces(w[0], w[1], w[2], w[3], nb.sum_radii, nb.kn, a_damp, npairs, w[4], w[5])
-    _sum_pair_forces(g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.j, w[4], w[5], a_damp, a_floor,
-                     nb.n_live[0], fx, fz)
+    _sum_pair_forces(g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.i, nb.j, w[4], w[5], a_damp, a_floor,
+                     nb.n_live[0], nb.n_tail[0], fx, fz)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -637,9 +1192,10 @@ def _pair_forces(dx, dz, dvx, dvz, sum_radii, kn, a_damp, npairs, fxk, fzk):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _sum_pair_forces(z, vx, vz, r, m, kn_wall, start, pj, fxk, fzk, a_damp, a_floor, n_live, fx, fz):
+def _sum_pair_forces(z, vx, vz, r, m, kn_wall, start, pi, pj, fxk, fzk, a_damp, a_floor, n_live, n_tail, fx, fz):
     """The pair forces summed per particle in the order of the Verlet list (which fixes the
-    trajectory bit for bit), plus the wall and gravity; zero on the frozen particles."""
+    trajectory bit for bit), plus the wall and gravity, then those of the re-listed pairs after
+    the rows, in their order; zero on the frozen particles."""
     for i in range(z.shape[0]):
         fx[i] = 0.0
         fz[i] = 0.0
@@ -661,6 +1217,14 @@ def _sum_pair_forces(z, vx, vz, r, m, kn_wall, start, pj, fxk, fzk, a_damp, a_fl
                 fxi -= kn_wall[i] * math.sqrt(delta) * a_floor * vx[i]
         fx[i] += fxi
         fz[i] += fzi
+    tail = start[z.shape[0]]
+    for k in range(tail, tail + n_tail):
+        i = pi[k]
+        j = pj[k]
+        fx[i] -= fxk[k]
+        fz[i] -= fzk[k]
+        fx[j] += fxk[k]
+        fz[j] += fzk[k]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -715,6 +1279,22 @@ def shortest_collision(g, nb, inv_m, bound, horizon):
             w = r[i] * inv_m[i] * inv_m[i]
             if vzi * vzi * (w * w) > q_max:
                 q_max = vzi * vzi * (w * w)
+    # the re-listed pairs (relist)
+    tail = nb.start[x.shape[0]]
+    for k in range(tail, tail + nb.n_tail[0]):
+        a = nb.i[k]
+        b = nb.j[k]
+        dvx = vx[b] - vx[a]
+        dvz = vz[b] - vz[a]
+        dv2 = dvx * dvx + dvz * dvz
+        dx = x[b] + nb.shift[k] - x[a]
+        dz = z[b] - z[a]
+        gap = math.sqrt(dx * dx + dz * dz) - nb.sum_radii[k]
+        if gap <= 0.0 or gap * gap < h2 * dv2:
+            inv_m_eff = inv_m[a] + inv_m[b]
+            w = reduced_radius(r[a], r[b]) * inv_m_eff * inv_m_eff
+            if dv2 * (w * w) > q_max:
+                q_max = dv2 * (w * w)
     return q_max
 
 
@@ -737,6 +1317,18 @@ def stiffest_contact(g, nb, inv_m):
                     s_max = stiff
         if z[i] < r[i]:
             stiff = g.kn_wall[i] * math.sqrt(r[i] - z[i]) * inv_m[i]
+            if stiff > s_max:
+                s_max = stiff
+    tail = nb.start[x.shape[0]]
+    for k in range(tail, tail + nb.n_tail[0]):  # the re-listed pairs (relist)
+        i = nb.i[k]
+        j = nb.j[k]
+        dx = x[j] + nb.shift[k] - x[i]
+        dz = z[j] - z[i]
+        s = nb.sum_radii[k]
+        d2 = dx * dx + dz * dz
+        if d2 < s * s:
+            stiff = nb.kn[k] * math.sqrt(s - math.sqrt(d2)) * (inv_m[i] + inv_m[j])
             if stiff > s_max:
                 s_max = stiff
     return s_max
@@ -790,9 +1382,6 @@ def _static_step(g, nb, s, inv_m):
     return s.static_step_unit / math.sqrt(stiff)
 
 
-FALL_SPEED = math.sqrt(2.0 * units.GRAVITY)
-"""Speed of a free fall through one diameter: the fall of the gas has ended at the first check
-at which no particle falls faster (``fall_end`` of :data:`KERNEL_STATE`)."""
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -969,18 +1558,33 @@ def run(g, nb, s, state, feed):
     bottom_up = _bottom_up(feed)
     first_carried = _next_carried(carried, 0)
     _place_carried(z, feed, st.feed_drop, 0, n)
-    if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, st.dt, s.e_star, x_ref, z_ref, carried, carried_above) < 0:
+    in_frame = nb.in_frame
+    k_listed, cells = _build_neighbors(g, nb, s.width, s.skin, s.fast_skin, st.dt, s.e_star, x_ref, z_ref, carried,
+                                       carried_above, s.free_fall_frame and st.phase == _PHASE_MD)
+    if k_listed < 0:
         return _NB_OVERFLOW
+    rl = relisting_buffers(n, nb.j.shape[0])
+    over = np.empty(RELIST_MAX, dtype=np.int64)  # the particles beyond their reach in a step
     _square(nb.reach, reach2)
     st.rebuilds += 1
     frozen_reach = _frozen_from(g, nb, carried, carried_above, st.release_level, s)
-    on_contacts = contact_list(g, nb, near, st.dt, x_near, z_near, near2)
+    # the free-fall frame (build_neighbors): its vertical velocity, its margin, and how far it has
+    # fallen since the build (and, frame_dz_near, until the last compaction)
+    frame_vz = nb.frame[0]
+    frame_margin = nb.frame[1]
+    frame_dz = 0.0
+    if frame_margin < np.inf:
+        st.frame_builds += 1
+    on_contacts = contact_list(g, nb, near, st.dt, x_near, z_near, near2, frame_vz)
     st.compactions += 1
+    frame_dz_near = 0.0
+    near_margin = near.frame[1]
     n_live = nb.n_live[0]
     drop_at_build = st.feed_drop
     mid_step = st.mid_step == 1
     st.mid_step = 0
     fresh_list = True
+    relisted = False  # re-listed since the step was last set: it may shorten, not lengthen
     released_rigid = False  # a grain left the feed whose pairs with carried grains are not listed
     if not mid_step:
         md = st.phase == _PHASE_MD
@@ -1002,6 +1606,15 @@ def run(g, nb, s, state, feed):
                 elif fresh_list or st.steps % IMPACT_EVERY == 0:
                     dt = _adaptive_step(g, nb, s, st, inv_m, bound)
                     fresh_list = False
+                    relisted = False
+                elif relisted:
+                    # a re-listed grain moves faster than its reach allowed, and its pairs, new or
+                    # not, may hold a nearer impact: the step is set again, but only shortened,
+                    # so that it lengthens on the IMPACT_EVERY schedule and at full builds only
+                    # (lengthened at every re-listing, it moved the fall's <n_c + n_b> by +0.004,
+                    # 3.5 sigma of 600 packings; from the new pairs alone, a crystal's fall blew up)
+                    dt = min(dt, _adaptive_step(g, nb, s, st, inv_m, bound))
+                    relisted = False
             # --- velocity Verlet: half kick, drift ---
             need = released_rigid  # the list must not miss a struck grain's carried partners
             released_rigid = False
@@ -1011,20 +1624,41 @@ def run(g, nb, s, state, feed):
             if st.carried > 0:
                 st.feed_drop += dt * s.feed_speed
             drop = st.feed_drop
+            # the frame moves as a free grain: half kick, drift (and the second half kick below)
+            frame_vz -= 0.5 * dt * _GRAVITY
+            frame_dz += dt * frame_vz
+            dz_near = frame_dz - frame_dz_near
+            beyond = False  # a particle has moved further than its reach in the Verlet list
             for i in range(n_live):
                 vx[i] += 0.5 * dt * fx[i] * inv_m[i]
                 vz[i] += 0.5 * dt * fz[i] * inv_m[i]
                 x[i] += dt * vx[i]
                 zi = z[i] + dt * vz[i]
                 z[i] = z_start[i] - drop if carried[i] else zi
+                # displacements from the grain's frame (- 0.0 in the lab frame: the same bits)
                 ddx = x[i] - x_ref[i]
-                ddz = z[i] - z_ref[i]
+                ddz = z[i] - z_ref[i] - in_frame[i] * frame_dz
                 if ddx * ddx + ddz * ddz > reach2[i]:
-                    need = True
+                    beyond = True
                 ddx = x[i] - x_near[i]
-                ddz = z[i] - z_near[i]
+                ddz = z[i] - z_near[i] - in_frame[i] * dz_near
                 if ddx * ddx + ddz * ddz > near2[i]:
                     stale = True
+            if abs(frame_dz) > frame_margin:
+                need = True  # every pair of the two frames
+            n_over = 0
+            if beyond and not need:  # which ones (a loop apart: the drift's vectorises)
+                for i in range(n_live):
+                    ddx = x[i] - x_ref[i]
+                    ddz = z[i] - z_ref[i] - in_frame[i] * frame_dz
+                    if ddx * ddx + ddz * ddz > reach2[i]:
+                        if n_over < RELIST_MAX:
+                            over[n_over] = i
+                        n_over += 1
+            elif beyond:
+                need = True
+            if abs(dz_near) > near_margin:
+                stale = True
             if drop - drop_at_build > frozen_reach:
                 need = True  # the frozen grains have moved as far as their reach
             if st.carried > 0:
@@ -1041,6 +1675,27 @@ def run(g, nb, s, state, feed):
                             break  # every carried grain above i is higher
                     i += 1
                 first_carried = _next_carried(carried, first_carried)
+            if n_over > 0 and not need:
+                # a few particles beyond their reach: re-list them alone, if allowed and it fits
+                tail_before = nb.n_tail[0]
+                if (s.relist and n_over <= RELIST_MAX
+                        and relist(g, nb, cells, rl, over, n_over, x_ref, z_ref, dt, s.skin, s.width, s.e_star,
+                                   frame_vz, frame_dz)):
+                    for a in range(n_over):
+                        reach2[over[a]] = nb.reach[over[a]] * nb.reach[over[a]]
+                    st.relists += 1
+                    relisted = True
+                    if on_contacts:
+                        if rl.counts[3] == 0:
+                            _extend_contacts(nb, near, tail_before)
+                        else:
+                            # a grain that left the frame may meet one of it that the contact
+                            # list left out as moving with it
+                            stale = True
+                else:
+                    need = True
+            elif n_over > 0:
+                need = True
             if need:
                 _place_carried(z, feed, st.feed_drop, n_live, n)
                 n_live = n
@@ -1049,13 +1704,20 @@ def run(g, nb, s, state, feed):
                     status = bad
                     break
                 carried_above = _rigid_above(st, s)
-                if build_neighbors(g, nb, s.width, s.skin, s.fast_skin, dt, s.e_star, x_ref, z_ref, carried,
-                                   carried_above) < 0:
+                k_listed, cells = _build_neighbors(g, nb, s.width, s.skin, s.fast_skin, dt, s.e_star, x_ref, z_ref,
+                                                   carried, carried_above, s.free_fall_frame and st.phase == _PHASE_MD)
+                if k_listed < 0:
                     st.mid_step = 1
                     status = _NB_OVERFLOW
                     break
+                rl.counts[2] = 0  # the re-listing's scratch is made afresh at its first use
                 _square(nb.reach, reach2)
                 st.rebuilds += 1
+                frame_vz = nb.frame[0]
+                frame_margin = nb.frame[1]
+                frame_dz = 0.0
+                if frame_margin < np.inf:
+                    st.frame_builds += 1
                 fresh_list = True
                 frozen_reach = _frozen_from(g, nb, carried, carried_above, st.release_level, s)
                 n_live = nb.n_live[0]
@@ -1063,8 +1725,10 @@ def run(g, nb, s, state, feed):
                 # a list not worth compacting at the last build is tested again every few builds
                 stale = on_contacts or st.rebuilds % CONTACT_RETEST == 0
             if stale:
-                on_contacts = contact_list(g, nb, near, dt, x_near, z_near, near2)
+                on_contacts = contact_list(g, nb, near, dt, x_near, z_near, near2, frame_vz)
                 st.compactions += 1
+                frame_dz_near = frame_dz
+                near_margin = near.frame[1]
             if on_contacts:
                 st.contact_steps += 1
         # FIRE minimises the conservative energy: no viscous term in that phase
@@ -1097,6 +1761,7 @@ def run(g, nb, s, state, feed):
         for i in range(n_kick):
             vx[i] += 0.5 * dt * fx[i] * inv_m[i]
             vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+        frame_vz -= 0.5 * dt * _GRAVITY
         st.steps += 1
         # --- FIRE velocity mixing ---
         if st.phase == _PHASE_FIRE:
