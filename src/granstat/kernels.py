@@ -354,6 +354,20 @@ def _copy_pair(src, a, dst, k):
 
 
 @numba.njit(inline="always")
+def _column_span(ix, k, x, cutoff, cw):
+    """The columns of cells a scan from ``x`` in column ``ix`` visits: at most ``k`` to either
+    side, and none wholly further than ``cutoff`` (columns of width ``cw``; may lie beyond the box)."""
+    return max(ix - k, math.floor((x - cutoff) / cw)), min(ix + k, math.floor((x + cutoff) / cw))
+
+
+@numba.njit(inline="always")
+def _row_beyond(row_bottom, cell, z, cutoff):
+    """Whether the row of cells ``row_bottom .. row_bottom + cell`` lies wholly further than
+    ``cutoff`` from the height ``z``."""
+    return max(row_bottom - z, z - (row_bottom + cell)) > cutoff
+
+
+@numba.njit(inline="always")
 def _cell_run(run, row, lo, hi, ncx, width):
     """The cells of columns ``lo..hi`` of the row of cells starting at cell ``row`` (``lo >= -ncx``,
     ``hi < 2 ncx``: at most one period beyond the box) as three runs of contiguous cells -- the
@@ -668,11 +682,9 @@ def _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, ca
             continue
         if in_frame[i] != 0.0:
             # falling with the gas: the members j > i of the frame within 2 (r_max + frame_reach)
-            lo = max(cx[i] - k_frame, math.floor((xi - frame_cutoff) / cw))
-            hi = min(cx[i] + k_frame, math.floor((xi + frame_cutoff) / cw))
+            lo, hi = _column_span(cx[i], k_frame, xi, frame_cutoff, cw)
             for jz in range(max(cz[i] - k_frame, 0), min(cz[i] + k_frame, ncz - 1) + 1):
-                row_bottom = z_lo + jz * cell
-                if max(row_bottom - zi, zi - (row_bottom + cell)) > frame_cutoff:
+                if _row_beyond(z_lo + jz * cell, cell, zi, frame_cutoff):
                     continue
                 row = jz * ncx
                 for run in range(3):
@@ -694,13 +706,11 @@ def _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, ca
             hi_row = min(cz[i] + k_cross, ncz - 1)
             if lab_rows[hi_row + 1] == lab_rows[lo_row]:
                 continue
-            lo = max(cx[i] - k_cross, math.floor((xi - cross_cutoff) / cw))
-            hi = min(cx[i] + k_cross, math.floor((xi + cross_cutoff) / cw))
+            lo, hi = _column_span(cx[i], k_cross, xi, cross_cutoff, cw)
             for jz in range(lo_row, hi_row + 1):
                 if lab_rows[jz + 1] == lab_rows[jz]:
                     continue
-                row_bottom = z_lo + jz * cell
-                if max(row_bottom - zi, zi - (row_bottom + cell)) > cross_cutoff:
+                if _row_beyond(z_lo + jz * cell, cell, zi, cross_cutoff):
                     continue
                 row = jz * ncx
                 for run in range(3):
@@ -762,14 +772,12 @@ def _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, ca
         # widened against the rounding of the cell bounds (a grain may lie an ulp outside the row
         # it is sorted into)
         fast_cutoff = (2.0 * (r_max + reach_i)) * (1.0 + 1e-12) + 1e-9
-        lo = max(cx[i] - k_fast, math.floor((xi - fast_cutoff) / cw))
-        hi = min(cx[i] + k_fast, math.floor((xi + fast_cutoff) / cw))
+        lo, hi = _column_span(cx[i], k_fast, xi, fast_cutoff, cw)
         for dzc in range(-k_fast, k_fast + 1):
             jz = cz[i] + dzc
             if jz < 0 or jz >= ncz:
                 continue
-            row_bottom = z_lo + jz * cell
-            if max(row_bottom - zi, zi - (row_bottom + cell)) > fast_cutoff:
+            if _row_beyond(z_lo + jz * cell, cell, zi, fast_cutoff):
                 continue
             row = jz * ncx
             for run in range(3):
@@ -970,11 +978,9 @@ def relist(g, nb, cells, rl, over, n_over, x_ref, z_ref, dt, skin, width, e_star
         period = m * width
         ix = min(max(int(xw / cw), 0), ncx - 1)
         iz = int(math.floor((zs - z_lo) / cell))
-        lo = max(ix - k_scan, math.floor((xw - cutoff) / cw))
-        hi = min(ix + k_scan, math.floor((xw + cutoff) / cw))
+        lo, hi = _column_span(ix, k_scan, xw, cutoff, cw)
         for jz in range(max(iz - k_scan, 0), min(iz + k_scan, ncz - 1) + 1):
-            row_bottom = z_lo + jz * cell
-            if max(row_bottom - zs, zs - (row_bottom + cell)) > cutoff:
+            if _row_beyond(z_lo + jz * cell, cell, zs, cutoff):
                 continue
             row = jz * ncx
             for run in range(3):
