@@ -623,7 +623,7 @@ def _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, ca
     if margin > slow_reach:
         n_frame = _free_fall_frame(g, nb, carried, cx, cz, ncx, ncz, cell, k_max,
                                    2.0 * r_max + frame_reach + fast_reach + margin)
-    else:
+    elif nb.frame[1] < np.inf:  # the last build's frame
         for i in range(n):
             in_frame[i] = 0.0
         nb.frame[0] = 0.0
@@ -1151,8 +1151,10 @@ def forces(g, nb, a_damp, a_floor, fx, fz):
     w = nb.work
     _pair_separations(g.x, g.z, g.vx, g.vz, nb.i, nb.j, nb.shift, npairs, w[0], w[1], w[2], w[3], a_damp != 0.0)
     _pair_forces(w[0], w[1], w[2], w[3], nb.sum_radii, nb.kn, a_damp, npairs, w[4], w[5])
-    _sum_pair_forces(g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.i, nb.j, w[4], w[5], a_damp, a_floor,
-                     nb.n_live[0], nb.n_tail[0], fx, fz)
+    _sum_pair_forces(g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.j, w[4], w[5], a_damp, a_floor,
+                     nb.n_live[0], fx, fz)
+    if nb.n_tail[0] > 0:
+        _sum_tail_forces(nb.start[g.x.shape[0]], nb.n_tail[0], nb.i, nb.j, w[4], w[5], fx, fz)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -1198,10 +1200,9 @@ def _pair_forces(dx, dz, dvx, dvz, sum_radii, kn, a_damp, npairs, fxk, fzk):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _sum_pair_forces(z, vx, vz, r, m, kn_wall, start, pi, pj, fxk, fzk, a_damp, a_floor, n_live, n_tail, fx, fz):
+def _sum_pair_forces(z, vx, vz, r, m, kn_wall, start, pj, fxk, fzk, a_damp, a_floor, n_live, fx, fz):
     """The pair forces summed per particle in the order of the Verlet list (which fixes the
-    trajectory bit for bit), plus the wall and gravity, then those of the re-listed pairs after
-    the rows, in their order; zero on the frozen particles."""
+    trajectory bit for bit), plus the wall and gravity; zero on the frozen particles."""
     for i in range(z.shape[0]):
         fx[i] = 0.0
         fz[i] = 0.0
@@ -1223,7 +1224,11 @@ def _sum_pair_forces(z, vx, vz, r, m, kn_wall, start, pi, pj, fxk, fzk, a_damp, 
                 fxi -= kn_wall[i] * math.sqrt(delta) * a_floor * vx[i]
         fx[i] += fxi
         fz[i] += fzi
-    tail = start[z.shape[0]]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _sum_tail_forces(tail, n_tail, pi, pj, fxk, fzk, fx, fz):
+    """Add the forces of the re-listed pairs after the rows (:func:`relist`), in their order."""
     for k in range(tail, tail + n_tail):
         i = pi[k]
         j = pj[k]
@@ -1635,25 +1640,44 @@ def run(g, nb, s, state, feed):
             frame_dz += dt * frame_vz
             dz_near = frame_dz - frame_dz_near
             beyond = False  # a particle has moved further than its reach in the Verlet list
-            for i in range(n_live):
-                vx[i] += 0.5 * dt * fx[i] * inv_m[i]
-                vz[i] += 0.5 * dt * fz[i] * inv_m[i]
-                x[i] += dt * vx[i]
-                zi = z[i] + dt * vz[i]
-                z[i] = z_start[i] - drop if carried[i] else zi
-                # displacements from the grain's frame (- 0.0 in the lab frame: the same bits)
-                ddx = x[i] - x_ref[i]
-                ddz = z[i] - z_ref[i] - in_frame[i] * frame_dz
-                if ddx * ddx + ddz * ddz > reach2[i]:
-                    beyond = True
-                ddx = x[i] - x_near[i]
-                ddz = z[i] - z_near[i] - in_frame[i] * dz_near
-                if ddx * ddx + ddz * ddz > near2[i]:
-                    stale = True
+            # the loop without a frame reads nothing more than it needs: written out twice (a
+            # test of the frame inside the loop costs the fed packings ~3 %, and a numba helper
+            # taking the arrays costs more than the loop, reference counting)
+            if frame_margin == np.inf:
+                for i in range(n_live):
+                    vx[i] += 0.5 * dt * fx[i] * inv_m[i]
+                    vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+                    x[i] += dt * vx[i]
+                    zi = z[i] + dt * vz[i]
+                    z[i] = z_start[i] - drop if carried[i] else zi
+                    ddx = x[i] - x_ref[i]
+                    ddz = z[i] - z_ref[i]
+                    if ddx * ddx + ddz * ddz > reach2[i]:
+                        beyond = True
+                    ddx = x[i] - x_near[i]
+                    ddz = z[i] - z_near[i]
+                    if ddx * ddx + ddz * ddz > near2[i]:
+                        stale = True
+            else:
+                for i in range(n_live):
+                    vx[i] += 0.5 * dt * fx[i] * inv_m[i]
+                    vz[i] += 0.5 * dt * fz[i] * inv_m[i]
+                    x[i] += dt * vx[i]
+                    zi = z[i] + dt * vz[i]
+                    z[i] = z_start[i] - drop if carried[i] else zi
+                    # displacements from the grain's frame (- 0.0 in the lab's: the same bits)
+                    dx_frame = x[i] - x_ref[i]
+                    dz_frame = z[i] - z_ref[i] - in_frame[i] * frame_dz
+                    if dx_frame * dx_frame + dz_frame * dz_frame > reach2[i]:
+                        beyond = True
+                    dx_frame = x[i] - x_near[i]
+                    dz_frame = z[i] - z_near[i] - in_frame[i] * dz_near
+                    if dx_frame * dx_frame + dz_frame * dz_frame > near2[i]:
+                        stale = True
             if abs(frame_dz) > frame_margin:
                 need = True  # every pair of the two frames
             n_over = 0
-            if beyond and not need:  # which ones (a loop apart: the drift's vectorises)
+            if beyond and not need and s.relist:  # which ones (a loop apart: the drift's vectorises)
                 for i in range(n_live):
                     ddx = x[i] - x_ref[i]
                     ddz = z[i] - z_ref[i] - in_frame[i] * frame_dz
