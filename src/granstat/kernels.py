@@ -1312,26 +1312,11 @@ def shortest_collision(g, nb, inv_m, bound, horizon):
 @numba.njit(cache=True, error_model="numpy")
 def stiffest_contact(g, nb, inv_m):
     """The largest ``k_n delta^{1/2} / m_eff`` (two thirds of the squared small-oscillation
-    frequency) over the contacts present, pairs of the Verlet list and the wall; ``0`` if none."""
+    frequency) over the contacts present, pairs of the Verlet list (its rows and the re-listed
+    pairs after them; a frozen grain has none) and the wall; ``0`` if none."""
     x, z, r = g.x, g.z, g.radius
     s_max = 0.0
-    for i in range(nb.n_live[0]):
-        for k in range(nb.start[i], nb.start[i + 1]):
-            j = nb.j[k]
-            dx = x[j] + nb.shift[k] - x[i]
-            dz = z[j] - z[i]
-            s = nb.sum_radii[k]
-            d2 = dx * dx + dz * dz
-            if d2 < s * s:
-                stiff = nb.kn[k] * math.sqrt(s - math.sqrt(d2)) * (inv_m[i] + inv_m[j])
-                if stiff > s_max:
-                    s_max = stiff
-        if z[i] < r[i]:
-            stiff = g.kn_wall[i] * math.sqrt(r[i] - z[i]) * inv_m[i]
-            if stiff > s_max:
-                s_max = stiff
-    tail = nb.start[x.shape[0]]
-    for k in range(tail, tail + nb.n_tail[0]):  # the re-listed pairs (relist)
+    for k in range(nb.start[x.shape[0]] + nb.n_tail[0]):
         i = nb.i[k]
         j = nb.j[k]
         dx = x[j] + nb.shift[k] - x[i]
@@ -1340,6 +1325,11 @@ def stiffest_contact(g, nb, inv_m):
         d2 = dx * dx + dz * dz
         if d2 < s * s:
             stiff = nb.kn[k] * math.sqrt(s - math.sqrt(d2)) * (inv_m[i] + inv_m[j])
+            if stiff > s_max:
+                s_max = stiff
+    for i in range(nb.n_live[0]):
+        if z[i] < r[i]:
+            stiff = g.kn_wall[i] * math.sqrt(r[i] - z[i]) * inv_m[i]
             if stiff > s_max:
                 s_max = stiff
     return s_max
