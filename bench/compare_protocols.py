@@ -27,6 +27,7 @@ from granstat import summary
 from granstat.analysis import AnalysisConfig
 from granstat.measurement import EnsembleMeasurement
 from granstat.engine import PackingError, PackingParams
+from granstat.params import parse_override
 from granstat.ensemble import pack_realizations
 from granstat.reproduction import compare_measurements
 
@@ -55,20 +56,13 @@ ENSEMBLES = load_ensembles()
 
 
 def parse_variant(text: str) -> tuple[str, dict]:
+    """``protocol[:key=value,...]`` as (its text, PackingParams keywords); a bad one exits with a
+    one-line error."""
     protocol, _, rest = text.partition(":")
-    overrides = {}
-    for item in filter(None, rest.split(",")):
-        key, _, value = item.partition("=")
-        field = PackingParams.__dataclass_fields__.get(key)
-        if field is None:
-            raise SystemExit(f"compare_protocols: unknown PackingParams key {key!r} in {text!r}")
-        default = getattr(PackingParams(), key)
-        if isinstance(default, str):
-            overrides[key] = value
-        elif isinstance(default, bool):
-            overrides[key] = bool(int(value))
-        else:
-            overrides[key] = type(default)(float(value) if "." in value or "e" in value else int(value))
+    try:
+        overrides = dict(parse_override(item) for item in filter(None, rest.split(",")))
+    except ValueError as exc:
+        raise SystemExit(f"compare_protocols: bad variant {text!r}: {exc}") from None
     return text, {"protocol": protocol, **overrides}
 
 
@@ -112,11 +106,19 @@ def main() -> None:
     ap.add_argument("--first", type=int, default=0, help="the first realization's index (seeds: another set)")
     ap.add_argument("variants", nargs="*", default=["md", "fire"])
     args = ap.parse_args()
+    if args.n < 1 or args.first < 0:
+        ap.error("--n must be >= 1 and --first >= 0")
     geometry, config = ENSEMBLES[args.ensemble]
+    variants = []  # every variant checked before the first packing
+    for name, kw in map(parse_variant, args.variants):
+        try:
+            variants.append((name, PackingParams(**{**geometry, **kw})))  # the variant's keys win
+        except ValueError as exc:
+            raise SystemExit(f"compare_protocols: bad variant {name!r}: {exc}") from None
     t0 = time.perf_counter()
     ref = None
-    for name, kw in map(parse_variant, args.variants):
-        m, info = measure(PackingParams(**{**geometry, **kw}), config, args.n, args.first)  # the variant's keys win
+    for name, params in variants:
+        m, info = measure(params, config, args.n, args.first)
         report(f"{args.ensemble} {name}", m, info, ref)
         ref = ref or m
     print(f"total {time.perf_counter() - t0:.0f} s for {args.n} packings per variant")

@@ -35,6 +35,7 @@ import numpy as np
 from compare_protocols import load_ensembles
 
 from granstat.engine import PackingError, PackingParams, initial_gas, make_packing, simulate
+from granstat.params import parse_override
 from granstat.lammps import deck_header, find_lmp, write_data
 
 LAMMPS_REFERENCE = 1.1e7
@@ -147,26 +148,23 @@ def packings(params: PackingParams, seeds: int, stick=None) -> dict[str, float]:
 
 
 def parse_overrides(items: list[str]) -> dict:
-    out = {}
-    for item in items:
-        key, _, value = item.partition("=")
-        default = getattr(PackingParams(), key, None)
-        if default is None or not value:
-            raise SystemExit(f"bench/engine.py: bad override {item!r} (key=value of PackingParams)")
-        if isinstance(default, str):
-            out[key] = value
-        elif isinstance(default, bool):
-            out[key] = bool(int(value))
-        else:
-            out[key] = type(default)(float(value))
-    return out
+    """The ``key=value`` arguments as PackingParams keywords; a bad one exits with a one-line error."""
+    try:
+        return dict(parse_override(item) for item in items)
+    except ValueError as exc:
+        raise SystemExit(f"bench/engine.py: bad override {exc}") from None
 
 
 def main() -> None:
     numbers = [a for a in sys.argv[1:] if "=" not in a]
+    if len(numbers) > 2 or not all(a.isdigit() for a in numbers):
+        raise SystemExit(f"bench/engine.py: expected [SEEDS] [MD_SEEDS] [key=value ...], got {' '.join(sys.argv[1:])!r}")
     seeds = int(numbers[0]) if numbers else 8
     md_seeds = int(numbers[1]) if len(numbers) > 1 else seeds
-    params = paper_params(parse_overrides([a for a in sys.argv[1:] if "=" in a]))
+    try:
+        params = paper_params(parse_overrides([a for a in sys.argv[1:] if "=" in a]))
+    except ValueError as exc:  # a value PackingParams does not allow
+        raise SystemExit(f"bench/engine.py: {exc}") from None
     fall = dataclasses.replace(params, deposition="fall")  # the throughput states: both engines run them
     print(f"paper system: N={params.n}, radii {params.r_min}-{params.r_max}, width {params.width}, gas_spacing "
           f"{params.gas_spacing}, deposition {params.deposition}, fixed dt of the fall={fall.dt:.4g}, adaptive dt: {params.adaptive_dt} (cap "

@@ -235,6 +235,42 @@ def test_run_py_bench_runs_the_named_benchmark_with_its_arguments_and_names_a_mi
     assert "run.py bench: bench/workflow.py failed (exit status 1)" in err
 
 
+@pytest.mark.parametrize("item, parsed", [
+    ("adaptive_dt=0", ("adaptive_dt", False)), ("adaptive_dt=True", ("adaptive_dt", True)),
+    ("gas_spacing=2", ("gas_spacing", 2.0)), ("n=1e3", ("n", 1000)), ("gas=random", ("gas", "random")),
+    ("max_steps=1.5", "max_steps is an integer"), ("adaptive_dt=maybe", "adaptive_dt is a boolean"),
+    ("gas_spacing=abc", "gas_spacing is a number"), ("gas_spacing=", "no value"),
+    ("nope=1", "PackingParams key"), ("n", "PackingParams key")])
+def test_a_parameter_override_is_typed_or_named_in_one_line(item, parsed):
+    """``key=value`` of the benchmarks: the field's type, or a one-line error naming the item."""
+    from granstat.params import parse_override
+
+    if isinstance(parsed, tuple):
+        assert parse_override(item) == parsed and type(parse_override(item)[1]) is type(parsed[1])
+    else:
+        with pytest.raises(ValueError, match=parsed) as exc:
+            parse_override(item)
+        assert item in str(exc.value) and "\n" not in str(exc.value)
+
+
+@pytest.mark.parametrize("script, args, message", [
+    ("engine.py", ["8", "x"], "expected [SEEDS] [MD_SEEDS]"),
+    ("engine.py", ["adaptive_dt=maybe"], "adaptive_dt is a boolean"),
+    ("engine.py", ["gas_spacing=0.5"], "'gas_spacing': must be >= 1"),
+    ("compare_protocols.py", ["fire", "fire:adaptive_dt=maybe"], "adaptive_dt is a boolean"),
+    ("compare_protocols.py", ["fire", "fire:gas_spacing=0.5"], "'gas_spacing': must be >= 1"),
+    ("compare_protocols.py", ["fire", "frob"], "unknown protocol 'frob'")])
+def test_the_benchmarks_check_every_argument_before_any_work(script, args, message):
+    """A bad argument anywhere on the line: one line naming it, exit 1, no packing made."""
+    from pathlib import Path
+
+    bench = Path(__file__).resolve().parents[1] / "bench"
+    res = subprocess.run([sys.executable, str(bench / script), *args], capture_output=True, text=True, cwd=bench,
+                         timeout=120)
+    assert res.returncode == 1 and res.stdout == "", (res.stdout, res.stderr)
+    assert res.stderr.count("\n") == 1 and message in res.stderr and "Traceback" not in res.stderr, res.stderr
+
+
 def test_wall_forces_reads_headerless_and_decimal_comma_files(tmp_path):
     rng = np.random.default_rng(1)
     forces = 1.0 + rng.gamma(2.0, 1.0, 2000)

@@ -246,3 +246,41 @@ class PackingParams:
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+
+_TRUE = ("1", "true", "yes", "on")
+_FALSE = ("0", "false", "no", "off")
+
+
+def parse_override(item: str) -> tuple[str, object]:
+    """A ``key=value`` override of a :class:`PackingParams` field, as ``(key, value)`` with the value
+    converted to the field's type (booleans: ``1/0``, ``true/false``, ``yes/no``, ``on/off``).
+
+    Raises ``ValueError`` with a one-line message naming the item for an unknown key, an empty or
+    unconvertible value; whether the value is allowed is checked when the parameters are made."""
+    key, sep, value = item.partition("=")
+    key, value = key.strip(), value.strip()
+    field = PackingParams.__dataclass_fields__.get(key)
+    if not sep or field is None:
+        raise ValueError(f"{item!r}: not key=value with a PackingParams key")
+    default = field.default
+    if not value:
+        raise ValueError(f"{item!r}: no value for {key}")
+    if isinstance(default, str):
+        return key, value
+    if isinstance(default, bool):
+        if value.lower() in _TRUE:
+            return key, True
+        if value.lower() in _FALSE:
+            return key, False
+        raise ValueError(f"{item!r}: {key} is a boolean (1/0, true/false)")
+    try:
+        number = float(value)
+        if isinstance(default, int):
+            if not number.is_integer():
+                raise ValueError
+            return key, int(number)
+        return key, number
+    except ValueError:
+        kind = "an integer" if isinstance(default, int) else "a number"
+        raise ValueError(f"{item!r}: {key} is {kind}") from None
