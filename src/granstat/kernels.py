@@ -1505,6 +1505,19 @@ def _frozen_from(g, nb, carried, carried_above, release_level, s):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _moved_beyond(x, z, x0, z0, reach2, n):
+    """Whether one of the first ``n`` particles is further than its reach (squared: ``reach2``)
+    from ``(x0, z0)``."""
+    beyond = False
+    for i in range(n):
+        ddx = x[i] - x0[i]
+        ddz = z[i] - z0[i]
+        if ddx * ddx + ddz * ddz > reach2[i]:
+            beyond = True
+    return beyond
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _square(a, out):
     for i in range(a.shape[0]):
         out[i] = a[i] * a[i]
@@ -1632,7 +1645,9 @@ def run(g, nb, s, state, feed):
             beyond = False  # a particle has moved further than its reach in the Verlet list
             # the loop without a frame reads nothing more than it needs: written out twice (a
             # test of the frame inside the loop costs the fed packings ~3 %, and a numba helper
-            # taking the arrays costs more than the loop, reference counting)
+            # taking the arrays costs more than the loop, reference counting), and the contact
+            # list's reaches tested apart, only while the force loop runs on it (otherwise every
+            # near2 is inf: the same answer)
             if frame_margin == np.inf:
                 for i in range(n_live):
                     vx[i] += 0.5 * dt * fx[i] * inv_m[i]
@@ -1644,10 +1659,8 @@ def run(g, nb, s, state, feed):
                     ddz = z[i] - z_ref[i]
                     if ddx * ddx + ddz * ddz > reach2[i]:
                         beyond = True
-                    ddx = x[i] - x_near[i]
-                    ddz = z[i] - z_near[i]
-                    if ddx * ddx + ddz * ddz > near2[i]:
-                        stale = True
+                if on_contacts:
+                    stale = _moved_beyond(x, z, x_near, z_near, near2, n_live)
             else:
                 for i in range(n_live):
                     vx[i] += 0.5 * dt * fx[i] * inv_m[i]
