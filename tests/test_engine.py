@@ -319,6 +319,49 @@ def test_the_adaptive_step_resolves_the_fastest_impact_and_saves_steps():
         adaptive.collision_step(np.sqrt(2 * adaptive.gas_height)), rel=1e-12)
 
 
+def _stiffness_matrix(pk, e_star):
+    """The Hessian of the elastic energy of a static packing's contacts and wall contacts, (2N, 2N)
+    in (x_0, z_0, x_1, ...): per contact ``dF/d(delta)`` along the normal and ``-F / d`` across it."""
+    x, z, r = pk.position[:, 0], pk.position[:, 1], pk.radius
+    k = np.zeros((2 * r.size, 2 * r.size))
+    for i, j in pk.contact_pairs:
+        dx = units.minimum_image(x[j] - x[i], pk.width)
+        dz = z[j] - z[i]
+        d = math.hypot(dx, dz)
+        normal = np.array([dx, dz]) / d
+        kn = units.hertz_prefactor(e_star, units.reduced_radius(r[i], r[j]))
+        delta = r[i] + r[j] - d
+        nn = np.outer(normal, normal)
+        block = 1.5 * kn * math.sqrt(delta) * nn - kn * delta**1.5 / d * (np.eye(2) - nn)
+        for a, b, sign in ((i, i, 1), (j, j, 1), (i, j, -1), (j, i, -1)):
+            k[2 * a:2 * a + 2, 2 * b:2 * b + 2] += sign * block
+    for i in pk.wall_particles:
+        k[2 * i + 1, 2 * i + 1] += 1.5 * units.hertz_prefactor(e_star, r[i]) * math.sqrt(r[i] - z[i])
+    return k
+
+
+@pytest.mark.parametrize("r_min, r_max", [(0.4, 0.6), (0.49, 0.51)])
+def test_fires_largest_step_is_stable_on_the_fastest_mode_of_a_static_contact_network(r_min, r_max):
+    """FIRE runs without damping, so velocity Verlet's stability, ``dt < 2 / omega_max`` for the
+    fastest normal mode of the contact network, bounds its step: ``fire_dt_max`` keeps a margin
+    of 1.5 below it on a static amorphous and a static crystalline packing (the network's
+    stiffness from its contacts, checked against finite differences of the engine's own forces)."""
+    params = PackingParams(n=150, width=8.0, r_min=r_min, r_max=r_max)
+    pk = make_packing(params, 7)
+    k = _stiffness_matrix(pk, params.e_star)
+    rng = np.random.default_rng(3)
+    zero = np.zeros_like(pk.position)
+    for _ in range(3):
+        u = rng.normal(size=pk.position.shape) * 1e-7
+        df = (compute_forces(pk.position + u, zero, pk.radius, params, damping=False)
+              - compute_forces(pk.position - u, zero, pk.radius, params, damping=False)) / 2.0
+        np.testing.assert_allclose(df.ravel(), -k @ u.ravel(), rtol=0, atol=1e-4 * np.abs(k @ u.ravel()).max())
+    inv_sqrt_m = np.repeat(units.mass_of_radius(pk.radius), 2) ** -0.5
+    omega_max = math.sqrt(np.linalg.eigvalsh(k * np.outer(inv_sqrt_m, inv_sqrt_m)).max())
+    margin = 2.0 / omega_max / params.fire_dt_max
+    assert margin > 1.5, margin
+
+
 def _verlet(position, velocity, radius, params, capacity=64):
     """The kernels' grains and a plain Verlet list (no carried grains) of ``params`` for a state,
     with room for ``capacity`` pairs per particle."""

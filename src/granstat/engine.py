@@ -51,8 +51,8 @@ Design
   (:class:`PackingParams`).  The step is ~1.8x the fixed one while a falling gas is young; in
   the feed's deposit, whose impacts come at ~5.4 d per time unit, it is ~1.2x the worst-case
   cap (the paper's deposit: 37.0k instead of 43.6k steps, medians).  FIRE's maximum step is
-  1/10 of the worst-case static period: the explicit damping term, not only the Hertz period,
-  limits the step.
+  1/6 of the worst-case static period (:attr:`PackingParams.fire_dt_max`): FIRE has no damping
+  term, and its step is bounded by the stability of the fastest mode of the contact network.
 * Deposition (``deposition``): ``fall``, the gas falls from rest all at once, so the deposit is
   hit ever harder as it grows (up to ``sqrt(2 g H_gas)``, and ``H_gas`` grows as the square of
   ``gas_spacing`` at fixed N: a more dilute gas also means harder impacts); ``feed``, the gas is

@@ -241,8 +241,13 @@ class PackingParams:
 
     @property
     def fire_dt_max(self) -> float:
-        """FIRE's maximum step: 1/10 of the stiffest static contact's period."""
-        return self._stiffest_static_period() / 10.0
+        """FIRE's maximum step: 1/6 of the stiffest static contact's period (:attr:`dt_cap`'s).
+
+        FIRE runs without damping, so only the stability of velocity Verlet bounds its step,
+        ``dt < T / pi`` for the fastest normal mode of the contact network, which is faster than
+        its stiffest single contact: on the paper's system FIRE held at 1/4 of that contact's
+        period and blew up at 1/3 (README, Performance)."""
+        return self._stiffest_static_period() / 6.0
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
