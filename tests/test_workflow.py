@@ -10,6 +10,8 @@ import yaml
 
 from conftest import ROOT, copy_workflow as _copy_workflow, run_snakemake as _snakemake
 
+from granstat import io
+
 pytestmark = pytest.mark.workflow
 
 
@@ -98,10 +100,16 @@ def test_compare_runs_of_a_run_with_itself(ci_run, tmp_path, capsys):
     out = capsys.readouterr().out
     n = len(pd.read_csv(ci_run / "results/tables/paper_comparison.csv"))
     assert f"{n} quantities: {n} identical" in out
+    packings = sum(len(io.read_inventory(p)) for p in (ci_run / "results").glob("packings/*/*.h5"))
+    assert f"share the seeds of {packings} of {packings} packings" in out
     assert "amorphous: P(f_bulk) chi2/dof = 0.00" in out and "crystalline:" in out
     assert pd.read_csv(tmp_path / "z.csv")["identical"].all()
     assert main(["compare-runs", str(ci_run / "results"), str(tmp_path / "nowhere")]) == 2
     assert "nowhere: not a results directory" in capsys.readouterr().err
+    tables_only = tmp_path / "tables_only"  # a run whose packings are gone: nothing to say about seeds
+    shutil.copytree(ci_run / "results" / "tables", tables_only / "tables")
+    assert main(["compare-runs", str(ci_run / "results"), str(tables_only)]) == 0
+    assert "share the seeds" not in capsys.readouterr().out
 
 
 def test_an_ensemble_of_files_under_any_name_plays_the_paper_role(ci_run, tmp_path):

@@ -353,7 +353,7 @@ def _cmd_compare_runs(args: argparse.Namespace) -> int:
     import pandas as pd
 
     from .measurement import EnsembleMeasurement
-    from .reproduction import compare_measurements, compare_runs
+    from .reproduction import compare_measurements, compare_runs, shared_seeds
 
     if args.output:
         check_output(args.output, "--output", force=args.force, suffixes=(".csv",))
@@ -381,6 +381,10 @@ def _cmd_compare_runs(args: argparse.Namespace) -> int:
           f"{len(z)} different with an error bar: {int((z.abs() <= 2).sum())} within 2 sigma, "
           f"{int((z.abs() > 2).sum())} beyond (expect ~{0.05 * len(z):.1f} if only the noise differs), "
           f"{int((z.abs() > 3).sum())} beyond 3 sigma")
+    shared, total = shared_seeds(args.a, args.b)
+    if shared:
+        print(f"  (that expectation is for independent runs: these share the seeds of {shared} of {total} packings, "
+              "so their noise is correlated and z understates a difference)")
     for _, r in df.loc[df["z"].abs() > 2].iterrows():
         print(f"  {r['key']}: {r['a']:.4g} +- {r['err_a']:.2g} -> {r['b']:.4g} +- {r['err_b']:.2g} (z = {r['z']:+.1f})")
     for path in sorted((Path(args.a) / "measure").glob("*.h5")):

@@ -8,7 +8,9 @@ numbers with the deviation in standard errors.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -489,6 +491,21 @@ def compare_runs(a: pd.DataFrame, b: pd.DataFrame) -> pd.DataFrame:
     m["identical"] = (diff == 0) | (m["reproduced_a"].isna() & m["reproduced_b"].isna())
     m["z"] = np.where((err > 0) & ~m["identical"], diff / err.where(err > 0, 1.0), np.nan)
     return m.rename(columns={"reproduced_a": "a", "reproduced_b": "b", "std_error_a": "err_a", "std_error_b": "err_b"})
+
+
+def shared_seeds(a: str | os.PathLike, b: str | os.PathLike) -> tuple[int, int]:
+    """How many packings of the run in results directory ``b`` (``packings/*/*.h5``) have a seed
+    that a packing of run ``a`` has, and how many packings ``b`` holds (0, 0 without packings).
+    Runs that share seeds share their noise, as far as their packings agree, so the ``z`` of
+    :func:`compare_runs`, whose error is that of independent runs, then understates a change."""
+    from .io import read_inventory
+
+    def seeds(run: Path) -> list[int]:
+        return [int(row["seed"]) for path in sorted(run.glob("packings/*/*.h5"))
+                for row in read_inventory(path) if "seed" in row]
+
+    in_a, in_b = set(seeds(Path(a))), seeds(Path(b))
+    return sum(seed in in_a for seed in in_b), len(in_b)
 
 
 SENSITIVITY_HISTOGRAMS = {"f_bulk": 4.0, "fz_bulk": 4.0, "w_bulk": 4.0, "w_bottom": 4.0, "f_l2l": 4.0}
