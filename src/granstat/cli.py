@@ -383,8 +383,8 @@ def _cmd_compare_runs(args: argparse.Namespace) -> int:
           f"{int((z.abs() > 3).sum())} beyond 3 sigma")
     shared, total = shared_seeds(args.a, args.b)
     if shared:
-        print(f"  (that expectation is for independent runs: these share the seeds of {shared} of {total} packings, "
-              "so their noise is correlated and z understates a difference)")
+        print(f"  (that expectation is for independent runs: these share the seeds of {shared} of {total} packings; "
+              "as far as their packings agree, their noise is correlated and z understates a difference)")
     for _, r in df.loc[df["z"].abs() > 2].iterrows():
         print(f"  {r['key']}: {r['a']:.4g} +- {r['err_a']:.2g} -> {r['b']:.4g} +- {r['err_b']:.2g} (z = {r['z']:+.1f})")
     for path in sorted((Path(args.a) / "measure").glob("*.h5")):
