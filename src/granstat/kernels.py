@@ -487,6 +487,10 @@ class Cells(NamedTuple):
     ``ncx``, ``ncz``, ``r_max``, the longest reach allowed (``fast_skin / 2`` or shorter, in a
     narrow box), the widest scan in columns ``k_max``, the longest reach of any particle
     now (raised by :func:`relist`) and the reach of a grain in the free-fall frame."""
+    frame_rows: np.ndarray
+    """Shape ``(2, ncz + 1)``: per frame (0 the lab's, 1 the free fall's), the rows of cells that
+    hold one of its grains, as a running count from the bottom (all zero without a free-fall
+    frame): row ``iz`` holds one if ``frame_rows[f, iz + 1] > frame_rows[f, iz]``."""
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -636,17 +640,21 @@ def _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, ca
                 reach[i] = frame_reach
             elif reach[i] > slow_reach:
                 n_fast += 1
-    # the rows of cells that hold a grain of the lab frame, as a running count from the bottom
-    lab_rows = np.zeros(ncz + 1, dtype=np.int64)
+    # the rows of cells that hold a grain of each frame (Cells.frame_rows)
+    frame_rows = np.zeros((2, ncz + 1), dtype=np.int64)
     lab_reach = slow_reach
     if n_frame > 0:
         for i in range(n):
             if in_frame[i] == 0.0:
-                lab_rows[cz[i] + 1] = 1
+                frame_rows[0, cz[i] + 1] = 1
                 if reach[i] > lab_reach:
                     lab_reach = reach[i]
-        for c in range(ncz):
-            lab_rows[c + 1] += lab_rows[c]
+            else:
+                frame_rows[1, cz[i] + 1] = 1
+        for f in range(2):
+            for c in range(ncz):
+                frame_rows[f, c + 1] += frame_rows[f, c]
+    lab_rows = frame_rows[0]
     # widened against the rounding of the cell bounds, as fast_cutoff below
     cross_cutoff = (2.0 * r_max + frame_reach + lab_reach + margin) * (1.0 + 1e-12) + 1e-9
     k_cross = min(math.ceil(cross_cutoff / cell), k_max)
@@ -657,7 +665,7 @@ def _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, ca
         if reach[i] > h_max:
             h_max = reach[i]
     cells = Cells(cell_start, members, cx, cz,
-                  np.array([z_lo, cell, cw, ncx, ncz, r_max, fast_reach, k_max, h_max, frame_reach]))
+                  np.array([z_lo, cell, cw, ncx, ncz, r_max, fast_reach, k_max, h_max, frame_reach]), frame_rows)
     nb.n_tail[0] = 0
     # above[c]: how many members of cell c have an index above the particle being scanned (the
     # first ones: a cell lists its members in descending order), kept as i rises
@@ -945,6 +953,10 @@ def relist(g, nb, cells, rl, over, n_over, x_ref, z_ref, dt, skin, width, e_star
         if h > geo[8]:
             geo[8] = h
         cutoff = (2.0 * r_max + h + geo[8] + cross) * (1.0 + 1e-12) + 1e-9
+        # a partner in the frame of s is closer than this, without the margin: a row of cells
+        # that holds no grain of the other frame is scanned within it
+        own_cutoff = (2.0 * r_max + h + geo[8]) * (1.0 + 1e-12) + 1e-9
+        other_rows = cells.frame_rows[0 if frame_s != 0.0 else 1]
         k_scan = math.ceil(cutoff / cell)
         if k_scan > k_max:
             return False
@@ -979,12 +991,18 @@ def relist(g, nb, cells, rl, over, n_over, x_ref, z_ref, dt, skin, width, e_star
         ix = min(max(int(xw / cw), 0), ncx - 1)
         iz = int(math.floor((zs - z_lo) / cell))
         lo, hi = _column_span(ix, k_scan, xw, cutoff, cw)
+        lo_own, hi_own = _column_span(ix, k_scan, xw, own_cutoff, cw)
         for jz in range(max(iz - k_scan, 0), min(iz + k_scan, ncz - 1) + 1):
             if _row_beyond(z_lo + jz * cell, cell, zs, cutoff):
                 continue
+            c_lo, c_hi = lo, hi
+            if other_rows[jz + 1] == other_rows[jz]:
+                if _row_beyond(z_lo + jz * cell, cell, zs, own_cutoff):
+                    continue
+                c_lo, c_hi = lo_own, hi_own
             row = jz * ncx
             for run in range(3):
-                c0, c1, shift = _cell_run(run, row, lo, hi, ncx, width)
+                c0, c1, shift = _cell_run(run, row, c_lo, c_hi, ncx, width)
                 for c in range(cells.start[c0], cells.start[c1 + 1]):
                     j = cells.members[c]
                     if rl.mark[j] == stamp or rl.is_relisted[j]:
@@ -1000,12 +1018,14 @@ def relist(g, nb, cells, rl, over, n_over, x_ref, z_ref, dt, skin, width, e_star
                         rl.mark[j] = stamp
         for b in range(rl.counts[0]):
             j = rl.relisted[b]
-            if rl.mark[j] == stamp:
+            dz = z_ref[j] - zs
+            # rc <= cutoff: a grain further in height than that is no partner, and the test
+            # spares the image shift's division of most of them
+            if rl.mark[j] == stamp or abs(dz) >= cutoff:
                 continue
             dxi = x_ref[j] - xs
             shift = -width * math.floor(dxi / width + 0.5)
             dx = dxi + shift
-            dz = z_ref[j] - zs
             rc = rs + r[j] + (h + reach[j])
             if in_frame[j] != frame_s:
                 rc += cross
