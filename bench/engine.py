@@ -7,7 +7,7 @@ Prints, on one thread:
     static packing of that deposition, 20000 steps: where contacts dominate), for granstat and --
     where `lmp` (Debian package `lammps`) is installed -- for LAMMPS on the same state with the
     same force law, floor, time step and skin (granstat.lammps.deck_header), both measured in this
-    run (three runs each, interleaved; medians), and their ratio;
+    run (five runs each, interleaved; medians), and their ratio;
   * for each protocol, with the workflow's preparation, the median over SEEDS seeds of the steps
     per static packing, split into the deposit (until nothing is carried by the feed and no
     particle falls faster than sqrt(2 g d)), the settling (MD after it) and FIRE, and of the wall
@@ -49,8 +49,10 @@ YARDSTICK_EVERY = 2
 """Packings timed between two runs of the yardstick."""
 
 THROUGHPUT_STEPS = 20000
-REPEATS = 3
-"""Runs of each throughput measurement (each engine, interleaved; the median is reported)."""
+REPEATS = 5
+"""Runs of each throughput measurement (each engine, interleaved; the median is reported).  Five,
+not three: on a noisy day one pair's ratio ranged 4.3-7.5 within minutes, and a median of three
+moved by ~10 % between runs."""
 
 
 def paper_params(overrides: dict) -> PackingParams:
