@@ -238,11 +238,37 @@ def test_wall_force_estimator_recovers_a_known_mixture():
     from granstat.wallforces import synthetic_mixture
 
     smp = synthetic_mixture([0.1, 0.4, 0.3, 0.2], 20000, np.random.default_rng(42))
-    est = estimate_from_wall_forces(smp.forces * 7.3, p1_zero=smp.p1_zero)  # units do not matter
+    # units do not matter; 40 resamples (their errors' own accuracy is tested below) keep the suite fast
+    est = estimate_from_wall_forces(smp.forces * 7.3, p1_zero=smp.p1_zero, bootstrap=40)
     assert est.rho0.determined and abs(est.rho0.value - 0.1) < 3 * est.rho0.error
     assert abs(est.p_zero.value - 0.4 * smp.p1_zero) < 3 * est.p_zero.error
     assert abs(est.rho1.value - 0.4) < 3 * est.rho1.error
     assert est.table_row and not est.unphysical
+
+
+def test_the_wall_force_errors_are_the_spread_of_the_estimates_over_independent_samples():
+    """Known truth: the bootstrap error of one sample is the standard deviation of the estimates
+    over 20 independent samples of the same mixture (own weight 0.05 +- 0.02 <F_c>, 20000
+    forces), for rho_0 and P(0+): within a factor 1.6 either way (the spread of 20 scatters by
+    ~16 %, the bootstrap's by ~5 %: 3 standard deviations of their ratio). rho_0 is unbiased to
+    3 errors of the mean of the 20."""
+    from granstat.wallforces import synthetic_mixture
+
+    rng = np.random.default_rng(2024)
+
+    def sample():
+        return synthetic_mixture([0.1, 0.4, 0.3, 0.2], 20000, rng, own_weight=0.05, own_weight_spread=0.02)
+
+    fits = [estimate_from_wall_forces(sample().forces, bootstrap=2) for _ in range(20)]
+    one = estimate_from_wall_forces(sample().forces)
+    for name in ("rho0", "p_zero"):
+        values = np.array([getattr(f, name).value for f in fits])
+        ratio = getattr(one, name).error / values.std(ddof=1)
+        assert 1 / 1.6 < ratio < 1.6, (name, ratio)
+    rho0 = np.array([f.rho0.value for f in fits])
+    assert abs(rho0.mean() - 0.1) < 3 * rho0.std(ddof=1) / np.sqrt(rho0.size)
+    with pytest.raises(ValueError, match="bootstrap must be >= 2"):
+        estimate_from_wall_forces(sample().forces, bootstrap=1)
 
 
 def test_wall_force_estimator_flags_what_it_cannot_know():
@@ -251,7 +277,7 @@ def test_wall_force_estimator_flags_what_it_cannot_know():
     rho_1 = 2: rho_1 is flagged (unphysical or not determined), no Table I row,
     and the report prints no number for it."""
     rng = np.random.default_rng(3)
-    est = estimate_from_wall_forces(rng.exponential(3.0, 20000))
+    est = estimate_from_wall_forces(rng.exponential(3.0, 20000), bootstrap=40)
     assert est.rho0.value < 3 * est.rho0.error
     assert (est.unphysical or not est.rho1.determined) and not est.table_row
     assert any(f.startswith(("unphysical: rho_1", "rho_1 not determined")) for f in est.flags)
@@ -266,7 +292,7 @@ def test_wall_force_estimator_finds_the_delta_peak_of_a_qmodel_bottom():
     from granstat.wallforces import qmodel_bottom_sample
 
     smp = qmodel_bottom_sample(0.3, 0.9, 40, 48, 2, seed=5)
-    est = estimate_from_wall_forces(smp.forces)
+    est = estimate_from_wall_forces(smp.forces, bootstrap=40)
     assert smp.rho[0] == pytest.approx(0.027)
     assert abs(est.rho0.value - 0.027) < 3 * est.rho0.error + 0.002
 

@@ -121,8 +121,8 @@ def wall_force_validation(m: EnsembleMeasurement | None, seed: int = VALIDATION_
     for smp in samples:
         est = wf.estimate_from_wall_forces(smp.forces)
         true_p1 = smp.p1_zero
-        with_truth = (wf.estimate_from_wall_forces(smp.forces, p1_zero=true_p1)
-                      if np.isfinite(true_p1) and true_p1 > 0 else None)
+        # rho_1 with the true P_1(0): P(0+) / P_1(0), from the same fit (the fit does not depend on it)
+        rho1_true_p1 = est.p_zero.value / true_p1 if np.isfinite(true_p1) and true_p1 > 0 else np.nan
         gamma_true = smp.gamma
         if np.isfinite(gamma_true) and smp.name.startswith(("mixture", "pure")):  # synthetic: exact density
             gamma_true = wf.mixture_tail_rate(smp, *est.tail_range)
@@ -132,13 +132,10 @@ def wall_force_validation(m: EnsembleMeasurement | None, seed: int = VALIDATION_
         for q, truth in truths.items():
             e = {"rho0": est.rho0, "rho0 (own weight only)": est.rho0, "rho1": est.rho1, "gamma": est.gamma,
                  "P(0+) = rho_1 P_1(0)": est.p_zero}[q]
-            alt = None
-            if with_truth is not None and q == "rho1":
-                alt = with_truth.rho1
             rows.append({"sample": smp.name, "n": smp.forces.size, "quantity": q, "true": truth,
                          "estimate": e.value, "std_error": e.error, "determined": e.determined,
                          "z": (e.value - truth) / e.error if e.error > 0 and np.isfinite(truth) else np.nan,
-                         "estimate_true_P1(0)": alt.value if alt is not None else np.nan,
+                         "estimate_true_P1(0)": rho1_true_p1 if q == "rho1" else np.nan,
                          "true_P1(0)": true_p1,
                          "implied_P1(0)": est.p_zero.value / smp.rho[1] if q == "rho1" and smp.rho[1] > 0 else np.nan,
                          "flags": "; ".join(est.flags)})

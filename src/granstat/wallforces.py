@@ -60,6 +60,11 @@ UNDETERMINED_SPREAD = 0.05
 """A fraction rho whose bootstrap standard deviation exceeds this (1/20 of its
 range [0, 1]) is reported as not determined by the data."""
 
+BOOTSTRAP = 200
+"""Bootstrap resamples behind each error.  On the simulated bottom's 25469 wall forces the error of
+rho_0 from 40 resamples scattered by +-25 % from one block of resamples to the next (0.0007-0.0012
+in ten blocks of 40), against 0.00099 from 200 and 0.00104 from 400."""
+
 MIN_SAMPLES = 200
 """Fewest forces the estimator accepts: below this the small-w fit has a few
 counts per bin."""
@@ -276,12 +281,12 @@ def _fit_small_w(counts: np.ndarray, n_total: int, edges: np.ndarray, start: np.
 
 def estimate_from_wall_forces(forces: np.ndarray, bin_width: float = 0.05, tail_min: float = 1.5,
                               p1_zero: float = 0.5, w_fit: float = 0.5, fine_bin: float = 0.005,
-                              bootstrap: int = 40, seed: int = 0) -> WallForceEstimate:
+                              bootstrap: int = BOOTSTRAP, seed: int = 0) -> WallForceEstimate:
     """Estimate rho_0, P(0+), rho_1, gamma and the Table I row from wall forces
     (see the module docstring).  ``bin_width`` is the histogram bin of the tail
     fit; the small-w fit uses bins of ``fine_bin`` on ``[0, w_fit)`` (units of
-    <F>).  Errors: standard deviation over ``bootstrap`` resamples (seeded by
-    ``seed``: the same forces give the same answer)."""
+    <F>).  Errors: standard deviation over ``bootstrap`` resamples (:data:`BOOTSTRAP`; seeded
+    by ``seed``: the same forces give the same answer)."""
     forces = np.asarray(forces, dtype=np.float64).ravel()
     forces = forces[np.isfinite(forces)]
     if forces.size < MIN_SAMPLES:
@@ -292,6 +297,8 @@ def estimate_from_wall_forces(forces: np.ndarray, bin_width: float = 0.05, tail_
         raise ValueError("all wall forces are zero")
     if not 0 < fine_bin < w_fit / 20:
         raise ValueError(f"fine_bin must be in (0, w_fit/20), got {fine_bin}")
+    if bootstrap < 2:
+        raise ValueError(f"bootstrap must be >= 2 (a spread needs two resamples), got {bootstrap}")
     w = forces / forces.mean()
     n = w.size
     edges = np.arange(0.0, w_fit + 0.5 * fine_bin, fine_bin)
