@@ -249,9 +249,10 @@ def test_wall_force_estimator_recovers_a_known_mixture():
 def test_the_wall_force_errors_are_the_spread_of_the_estimates_over_independent_samples():
     """Known truth: the bootstrap error of one sample is the standard deviation of the estimates
     over 20 independent samples of the same mixture (own weight 0.05 +- 0.02 <F_c>, 20000
-    forces), for rho_0 and P(0+): within a factor 1.6 either way (the spread of 20 scatters by
-    ~16 %, the bootstrap's by ~5 %: 3 standard deviations of their ratio). rho_0 is unbiased to
-    3 errors of the mean of the 20."""
+    forces), for rho_0 and P(0+), within a factor 1.6 either way: the spread of 20 scatters by
+    ~16 % and the bootstrap's by ~5 %, and P(0+)'s fit is only roughly a smooth function of the
+    data (README, the wall-force estimator: here 0.99 for rho_0, 1.47 for P(0+)). rho_0 is
+    unbiased to 3 errors of the mean of the 20."""
     from granstat.wallforces import synthetic_mixture
 
     rng = np.random.default_rng(2024)
