@@ -262,11 +262,11 @@ def test_the_wall_force_errors_are_the_spread_of_the_estimates_over_independent_
 
     fits = [estimate_from_wall_forces(sample().forces, bootstrap=2) for _ in range(20)]
     one = estimate_from_wall_forces(sample().forces)
-    for name in ("rho0", "p_zero"):
-        values = np.array([getattr(f, name).value for f in fits])
-        ratio = getattr(one, name).error / values.std(ddof=1)
+    values = {name: np.array([getattr(f, name).value for f in fits]) for name in ("rho0", "p_zero")}
+    for name, v in values.items():
+        ratio = getattr(one, name).error / v.std(ddof=1)
         assert 1 / 1.6 < ratio < 1.6, (name, ratio)
-    rho0 = np.array([f.rho0.value for f in fits])
+    rho0 = values["rho0"]
     assert abs(rho0.mean() - 0.1) < 3 * rho0.std(ddof=1) / np.sqrt(rho0.size)
     with pytest.raises(ValueError, match="bootstrap must be >= 2"):
         estimate_from_wall_forces(sample().forces, bootstrap=1)
