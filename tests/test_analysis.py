@@ -273,17 +273,21 @@ def test_the_wall_force_errors_are_the_spread_of_the_estimates_over_independent_
 
 
 def test_wall_force_estimator_flags_what_it_cannot_know():
-    """A pure exponential sample (no own weight): no delta peak (rho_0 consistent
-    with 0), and P(0+) = 1, which the paper's P_1(0) = 0.5 would turn into
-    rho_1 = 2: rho_1 is flagged (unphysical or not determined), no Table I row,
-    and the report prints no number for it."""
-    rng = np.random.default_rng(3)
-    est = estimate_from_wall_forces(rng.exponential(3.0, 20000), bootstrap=40)
-    assert est.rho0.value < 3 * est.rho0.error
-    assert (est.unphysical or not est.rho1.determined) and not est.table_row
-    assert any(f.startswith(("unphysical: rho_1", "rho_1 not determined")) for f in est.flags)
-    assert "rho_1              not determined" in est.report() or est.unphysical
-    assert est.gamma.value == pytest.approx(1.0, abs=3 * est.gamma.error)
+    """Known truth, pure exponential samples (rho_0 = 0, P(0+) = 1, no own weight: the paper's
+    m g -> 0): no n_c = 0 peak stands clear of w = 0 (PEAK_RESOLUTION), so rho_0, P(0+) and rho_1
+    are reported as not determined whatever P_1(0) is assumed (the bootstrap error of one such
+    sample can be 0.03 where P(0+) spreads by 0.26 between samples: with the true P_1(0) = 1 it
+    would pass as determined), and there is no Table I row; gamma = 1 is found."""
+    for seed in range(4):
+        forces = np.random.default_rng(seed).exponential(3.0, 20000)
+        for p1 in (0.5, 1.0):
+            est = estimate_from_wall_forces(forces, bootstrap=2, p1_zero=p1)
+            assert not (est.rho0.determined or est.p_zero.determined or est.rho1.determined), (seed, p1)
+            assert est.peak_position < 2.0 * est.peak_width and not est.table_row
+            assert any(f.startswith("rho_0 and P(0+) not determined: no n_c = 0 peak resolved") for f in est.flags)
+            report = est.report()
+            assert "rho_0              not determined" in report and "P(0+)              not determined" in report
+            assert est.gamma.value == pytest.approx(1.0, abs=3 * est.gamma.error)
     with pytest.raises(ValueError, match="at least 200"):
         estimate_from_wall_forces(np.ones(30))
 

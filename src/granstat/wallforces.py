@@ -32,7 +32,8 @@ weight on the wall too (Eq. defweight; the paper's ``lim_{w -> 0}`` neglects
 the estimates over bootstrap resamples of the forces.
 
 It says when the data do not determine a number: a fraction whose bootstrap
-spread exceeds :data:`UNDETERMINED_SPREAD` is reported as not determined, and
+spread exceeds :data:`UNDETERMINED_SPREAD` is reported as not determined, so are
+``rho_0`` and ``P(0+)`` when no peak stands clear of ``w = 0`` (:data:`PEAK_RESOLUTION`), and
 estimates outside their physical range (``rho in [0, 1]``,
 ``rho_0 + rho_1 <= 1``, ``<n_c> >= 0``) are flagged with the reason and never
 passed on to Table I.  ``rho_2`` and ``rho_3`` cannot be determined from
@@ -59,6 +60,16 @@ from .stats import Histogram, fit_exponential_tail
 UNDETERMINED_SPREAD = 0.05
 """A fraction rho whose bootstrap standard deviation exceeds this (1/20 of its
 range [0, 1]) is reported as not determined by the data."""
+
+PEAK_RESOLUTION = 2.0
+"""The n_c = 0 peak is resolved from ``w = 0`` when its fitted position is at least this many
+widths above it.  Otherwise the data show no own-weight peak (the paper's ``m g -> 0``), and the
+fit trades a peak at ``w ~ 0`` against the continuum's value there: on 40 samples of a pure
+exponential (rho_0 = 0, P(0+) = 1) the fitted peak sat at 0.0-1.5 widths with a weight of up to
+0.14, and P(0+) came out at 0.77 on average with a spread of 0.26 between samples (their bootstrap
+errors 0.05-0.27; 0.03 on the validation table's sample).  Resolved
+peaks fitted at 2.3-2.6 widths (own weight 0.05 +- 0.02 <F_c>, 40 samples), 3.5-5.4 (0.02 +-
+0.005), 4.4 on the simulated bottom, 8-9 on the q-model bottoms."""
 
 BOOTSTRAP = 200
 """Bootstrap resamples behind each error.  On the simulated bottom's 25469 wall forces the error of
@@ -314,12 +325,17 @@ def estimate_from_wall_forces(forces: np.ndarray, bin_width: float = 0.05, tail_
     rho0_e, p0_e = float(spread[0]), float(spread[3])
     rho1_v, rho1_e = p0_v / p1_zero, p0_e / p1_zero
     flags: list[str] = []
-    rho0 = Estimate(rho0_v, rho0_e, rho0_e <= UNDETERMINED_SPREAD)
-    rho1 = Estimate(rho1_v, rho1_e, rho1_e <= UNDETERMINED_SPREAD)
-    if not rho0.determined:
+    resolved = theta[1] >= PEAK_RESOLUTION * theta[2]
+    rho0 = Estimate(rho0_v, rho0_e, resolved and rho0_e <= UNDETERMINED_SPREAD)
+    rho1 = Estimate(rho1_v, rho1_e, resolved and rho1_e <= UNDETERMINED_SPREAD)
+    if not resolved:
+        flags.append(f"rho_0 and P(0+) not determined: no n_c = 0 peak resolved from w = 0 (fitted at "
+                     f"w = {theta[1]:.3f} with width {theta[2]:.3f}, fewer than {PEAK_RESOLUTION:g} widths "
+                     f"above it), so the peak and the continuum's value at w = 0 are not separable")
+    elif not rho0.determined:
         flags.append(f"rho_0 not determined: the n_c = 0 peak is not resolved from the continuum "
                      f"(bootstrap spread {rho0_e:.2g} > {UNDETERMINED_SPREAD})")
-    if not rho1.determined:
+    if resolved and not rho1.determined:
         flags.append(f"rho_1 not determined (bootstrap spread {rho1_e:.2g} > {UNDETERMINED_SPREAD})")
     # the tail
     h = Histogram.empty(np.arange(0.0, max(8.0, w.max() + bin_width), bin_width))
