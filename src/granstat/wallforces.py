@@ -67,9 +67,9 @@ widths above it.  Otherwise the data show no own-weight peak (the paper's ``m g 
 fit trades a peak at ``w ~ 0`` against the continuum's value there: on 40 samples of a pure
 exponential (rho_0 = 0, P(0+) = 1) the fitted peak sat at 0.0-1.5 widths with a weight of up to
 0.14, and P(0+) came out at 0.77 on average with a spread of 0.26 between samples (their bootstrap
-errors 0.05-0.27; 0.03 on the validation table's sample).  Resolved
-peaks fitted at 2.3-2.6 widths (own weight 0.05 +- 0.02 <F_c>, 40 samples), 3.5-5.4 (0.02 +-
-0.005), 4.4 on the simulated bottom, 8-9 on the q-model bottoms."""
+errors 0.05-0.27; 0.03 on the validation table's sample).  Resolved peaks fitted at 2.3-2.6 widths
+(own weight 0.05 +- 0.02 <F_c>, 40 samples), 3.5-5.4 (0.02 +- 0.005), 4.4 on the simulated bottom,
+8-9 on the q-model bottoms."""
 
 BOOTSTRAP = 200
 """Bootstrap resamples behind each error.  On the simulated bottom's 25469 wall forces the error of
