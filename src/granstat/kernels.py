@@ -146,7 +146,7 @@ class VerletList(NamedTuple):
     """The particle each pair is listed under (``uint32``; ``i[k]`` is constant over
     ``start[i]:start[i + 1]``), for the force loop's flat passes over the pairs."""
     work: np.ndarray
-    """Scratch of the force loop, shape ``(6, capacity)`` (:func:`forces`)."""
+    """Scratch of the force loop, shape ``(5, capacity)`` (:func:`forces`)."""
     n_live: np.ndarray
     """Shape (1,): the particles from ``n_live[0]`` on are *frozen* -- carried grains too far above
     everything else to have a partner, or be released, before the next rebuild -- and the force
@@ -296,7 +296,7 @@ def verlet_buffers(n: int, capacity: int) -> VerletList:
     """Empty Verlet-list buffers for ``n`` particles and at most ``capacity`` pairs."""
     return VerletList(np.zeros(n + 1, np.uint64), np.zeros(capacity, np.uint32), np.zeros(capacity),
                       np.zeros(capacity), np.zeros(capacity), np.zeros(n), np.zeros(capacity, np.uint32),
-                      np.zeros((6, capacity)), np.full(1, n, np.int64), np.zeros(n), np.array([0.0, np.inf]),
+                      np.zeros((5, capacity)), np.full(1, n, np.int64), np.zeros(n), np.array([0.0, np.inf]),
                       np.zeros(1, np.int64))
 
 
@@ -1169,30 +1169,34 @@ def forces(g, nb, a_damp, a_floor, fx, fz):
     """
     npairs = nb.start[g.x.shape[0]] + nb.n_tail[0]
     w = nb.work
-    _pair_separations(g.x, g.z, g.vx, g.vz, nb.i, nb.j, nb.shift, npairs, w[0], w[1], w[2], w[3], a_damp != 0.0)
-    _pair_forces(w[0], w[1], w[2], w[3], nb.sum_radii, nb.kn, a_damp, npairs, w[4], w[5])
-    _sum_pair_forces(g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.j, w[4], w[5], a_damp, a_floor,
+    _pair_separations(g.x, g.z, g.vx, g.vz, nb.i, nb.j, nb.shift, npairs, w[0], w[1], w[2], a_damp != 0.0)
+    _pair_forces(w[0], w[1], w[2], nb.sum_radii, nb.kn, a_damp, npairs, w[3], w[4])
+    _sum_pair_forces(g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.j, w[3], w[4], a_damp, a_floor,
                      nb.n_live[0], fx, fz)
     if nb.n_tail[0] > 0:
-        _sum_tail_forces(nb.start[g.x.shape[0]], nb.n_tail[0], nb.i, nb.j, w[4], w[5], fx, fz)
+        _sum_tail_forces(nb.start[g.x.shape[0]], nb.n_tail[0], nb.i, nb.j, w[3], w[4], fx, fz)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _pair_separations(x, z, vx, vz, pi, pj, shift, npairs, dx, dz, dvx, dvz, damped):
+def _pair_separations(x, z, vx, vz, pi, pj, shift, npairs, dx, dz, approach, damped):
     """Per pair ``k``: ``x_j - x_i`` (with the image shift), ``z_j - z_i`` and, if ``damped``,
-    ``v_j - v_i`` (without damping the contact law does not read it)."""
+    ``(v_j - v_i) . (x_j - x_i)``, the rate of separation times the distance (without damping
+    the contact law does not read it).  One row for the relative velocity instead of two spares
+    the loops a store and two loads a pair; the product is the contact law's own expression, so
+    the bits are the same."""
     for k in range(npairs):
         i = pi[k]
         j = pj[k]
-        dx[k] = x[j] + shift[k] - x[i]
-        dz[k] = z[j] - z[i]
+        dxk = x[j] + shift[k] - x[i]
+        dzk = z[j] - z[i]
+        dx[k] = dxk
+        dz[k] = dzk
         if damped:
-            dvx[k] = vx[j] - vx[i]
-            dvz[k] = vz[j] - vz[i]
+            approach[k] = (vx[j] - vx[i]) * dxk + (vz[j] - vz[i]) * dzk
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _pair_forces(dx, dz, dvx, dvz, sum_radii, kn, a_damp, npairs, fxk, fzk):
+def _pair_forces(dx, dz, approach, sum_radii, kn, a_damp, npairs, fxk, fzk):
     """Per pair: the force on ``j`` by ``i``, ``F_n n`` with ``F_n = k_n delta^{1/2} (delta - A
     d(delta)/dt)`` clipped at zero (module :mod:`granstat.engine`), and ``+0.0`` for a pair that
     does not overlap.  Branch-free within the loop, so that it vectorises; with ``a_damp = 0``
@@ -1210,7 +1214,7 @@ def _pair_forces(dx, dz, dvx, dvz, sum_radii, kn, a_damp, npairs, fxk, fzk):
         elastic = kn[k] * math.sqrt(max(delta, 0.0))
         if damped:
             # rate of overlap growth: d(delta)/dt = -(v_j - v_i) . n
-            vn = (dvx[k] * dxk + dvz[k] * dzk) * inv_d
+            vn = approach[k] * inv_d
             fn = elastic * (delta - a_damp * vn)
         else:
             fn = elastic * delta
