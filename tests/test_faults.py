@@ -68,6 +68,10 @@ def test_killed_run_resumes_and_equals_an_uninterrupted_run(tmp_path, reference_
     os.killpg(proc.pid, signal.SIGKILL)  # the whole Snakemake process tree, mid-ensemble
     proc.wait()
     assert 1 <= n_done < 3, f"kill landed at the wrong moment ({n_done} batches done)"
+    # the kill may land mid-write; leave such a temporary for sure, for an output the rerun writes
+    killed_writer = wd / "results/tables/.paper_comparison.csv.k1ll3d.tmp.csv"
+    killed_writer.parent.mkdir(parents=True, exist_ok=True)
+    killed_writer.write_text("partial")
     # a killed Snakemake leaves its lock: the documented recovery is --unlock, then rerun
     assert _snakemake(wd, "--unlock", "all", "--configfile", "config/ci.yaml").returncode == 0
     res = _snakemake(wd, "--cores", "2", "all", "--configfile", "config/ci.yaml")  # profile: --rerun-incomplete

@@ -62,6 +62,22 @@ def test_atomic_output_leaves_nothing_on_failure(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["out.csv"]
 
 
+def test_a_successful_write_removes_what_a_killed_writer_left(tmp_path):
+    target = tmp_path / "out.csv"
+    killed = tmp_path / ".out.csv.k1ll3d.tmp.csv"  # as a SIGKILLed atomic_output leaves it
+    killed.write_text("partial")
+    with pytest.raises(RuntimeError):
+        with atomic_output(target) as tmp:
+            raise RuntimeError("failed")
+    assert killed.exists(), "a failed write must not touch another writer's file"
+    with atomic_output(target) as tmp:
+        late = tmp_path / ".out.csv.l4t3r.tmp.csv"  # begun after this write: perhaps a live writer
+        late.write_text("in progress")
+        tmp.write_text("whole")
+    assert target.read_text() == "whole"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [late.name, "out.csv"]
+
+
 def test_version_1_files_stay_readable(tmp_path, small_packing):
     """A file as granstat 0.1 wrote it: format_version 1, every provenance attribute."""
     path = tmp_path / "v1.h5"

@@ -105,9 +105,15 @@ def stale_temporaries(path: str | os.PathLike) -> list[Path]:
 @contextlib.contextmanager
 def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it to ``path`` on success,
-    delete it on failure.  Never leaves a partial file under the final name."""
+    delete it on failure.  Never leaves a partial file under the final name.
+
+    A process killed with SIGKILL cannot delete its temporary; the next
+    successful write of the same ``path`` supersedes it and removes the
+    :func:`stale_temporaries` that were already there when this write began
+    (never one created after, which could belong to a live writer)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    stale = stale_temporaries(path)
     tmp = _temporary_beside(path)
     try:
         yield tmp
@@ -115,6 +121,8 @@ def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+    for old in stale:
+        old.unlink(missing_ok=True)
 
 
 def _write_header(f: h5py.File, parameters: dict | None) -> None:
