@@ -246,7 +246,7 @@ class PackingParams:
         FIRE runs without damping, so only the stability of velocity Verlet bounds its step,
         ``dt < T / pi`` for the fastest normal mode of the contact network, which is faster than
         its stiffest single contact: on the paper's system FIRE held at 1/4 of that contact's
-        period and blew up at 1/3 (README, Performance)."""
+        period and blew up at 1/3 (docs/performance.md)."""
         return self._stiffest_static_period() / 6.0
 
     def to_dict(self) -> dict:
