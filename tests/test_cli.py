@@ -121,6 +121,7 @@ BAD_INPUTS = [
     ("compare-runs", ["{inp}/bad_run", "{inp}/bad_run"], "paper_comparison.csv"),
     ("compare-runs", ["{inp}/cols_run", "{inp}/cols_run"], "missing columns"),
     ("compare-runs", ["{out}/nowhere", "{inp}/cols_run"], "not a results directory"),
+    ("compare-runs", ["{inp}/cols_run/tables", "{inp}/cols_run"], "no tables/ in it"),
     ("compare-runs", ["{inp}/cols_run", "{inp}/cols_run", "-o", "{inp}/existing.csv"], "exists"),
     # analyse
     ("analyse", ["{out}/missing.h5"], "no such file"),

@@ -361,6 +361,9 @@ def _cmd_compare_runs(args: argparse.Namespace) -> int:
     for d in (Path(args.a), Path(args.b)):
         if not d.is_dir():
             raise UsageError(f"{d}: not a results directory")
+        if not (d / "tables").is_dir():
+            raise UsageError(f"{d}: not a results directory (no tables/ in it; pass the directory that holds "
+                             "tables/ and measure/)")
         path = d / "tables" / "paper_comparison.csv"
         if not path.is_file():
             raise UsageError(f"{path}: not found (run `snakemake comparison` there first)")
