@@ -63,6 +63,8 @@ BAD_INPUTS = [
     ("pack", ["--protocol", "foo", "-o", "{out}/p.h5"], "--protocol"),
     ("pack", ["--gas", "crystal", "-o", "{out}/p.h5"], "--gas"),
     ("pack", ["--gas-spacing", "0.5", "-o", "{out}/p.h5"], "--gas-spacing"),
+    ("pack", ["--n", "10", "--width", "5", "--gas-spacing", "1e6", "-o", "{out}/p.h5"], "'gas_spacing'"),
+    ("pack", ["--width", "1e308", "-o", "{out}/p.h5"], "'width'"),
     ("pack", ["--floor-damping", "-1", "-o", "{out}/p.h5"], "--floor-damping"),
     ("pack", ["--deposition", "rain", "-o", "{out}/p.h5"], "--deposition"),
     ("pack", ["--feed-speed", "0", "-o", "{out}/p.h5"], "--feed-speed"),

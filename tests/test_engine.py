@@ -255,10 +255,36 @@ def test_blow_up_raises_instead_of_returning():
     (dict(protocol="verlet"), "protocol"),
     (dict(deformation=-1e-3), "deformation"),
     (dict(fast_skin=0.1), "fast_skin"),
+    (dict(width=float("inf")), "width"),
+    (dict(feed_speed=float("inf")), "feed_speed"),
+    (dict(deformation=float("nan")), "deformation"),
+    (dict(width=1e308), "width"),  # its columns of cells overflow the kernel's integers
+    (dict(n=10, width=5.0, gas_spacing=1e6), "gas_spacing"),  # a gas 1.2e7 d high: 2.4e7 cells
 ])
 def test_bad_parameters_name_the_key(kwargs, key):
     with pytest.raises(ValueError, match=f"'{key}'"):
         PackingParams(**kwargs)
+
+
+def test_the_neighbour_list_cells_allowed_scale_with_the_particles():
+    """A gas needs ~(2 r_max gas_spacing / cell)^2 cells a particle: a few particles may spread
+    over NEIGHBOR_CELLS_MIN cells, many over NEIGHBOR_CELLS_PER_PARTICLE each, and the paper's gas
+    at spacing 10, far more dilute than its dilute limit, stays far inside."""
+    from granstat.params import NEIGHBOR_CELLS_MIN, NEIGHBOR_CELLS_PER_PARTICLE
+
+    def cells(p):
+        cell = 2.0 * p.r_max + p.skin
+        return (p.width // cell) * (p.gas_height // cell + 1)
+
+    few = PackingParams(n=10, width=5.0, gas_spacing=1.5e5)
+    assert NEIGHBOR_CELLS_PER_PARTICLE * few.n < cells(few) <= NEIGHBOR_CELLS_MIN
+    with pytest.raises(ValueError, match="'gas_spacing'.*neighbour-list cells"):
+        PackingParams(n=10, width=5.0, gas_spacing=2e5)
+    many = PackingParams(n=100_000, width=2000.0, gas_spacing=30.0)
+    assert NEIGHBOR_CELLS_MIN < cells(many) <= NEIGHBOR_CELLS_PER_PARTICLE * many.n
+    with pytest.raises(ValueError, match="'gas_spacing'.*neighbour-list cells"):
+        PackingParams(n=100_000, width=2000.0, gas_spacing=60.0)
+    assert cells(PackingParams(gas_spacing=10.0)) < 100 * PackingParams().n
 
 
 def test_a_packing_resumed_across_neighbour_list_overflows_equals_an_uninterrupted_one(small_params):

@@ -24,6 +24,18 @@ present at a static check under twice its load, so that it holds until the next 
 ``check_every`` steps) while loads grow or a force pulse passes: the paper's deposit grows by ~5 grains (0.5 %)
 between checks.  At twice the load the frequency is ``2^{1/6}`` = 1.12 times higher, so a
 contact whose load did double would still get 11.6 steps per period."""
+NEIGHBOR_CELLS_PER_PARTICLE = 1024
+"""The cells of the neighbour list over the initial gas may number at most this many per particle
+(and :data:`NEIGHBOR_CELLS_MIN` whatever the number of particles).  The list is a counting sort
+over cells of ``2 r_max + skin`` covering the box's width and the particles' height
+(:func:`granstat.kernels.build_neighbors`), and every build passes over all of them, so a box or
+a gas far wider or higher than its grains need makes a run whose builds alone take hours (or
+whose cell count overflows), and which a signal cannot stop until the kernel returns.  A gas needs about ``(2 r_max gas_spacing / (2 r_max +
+skin))^2`` cells a particle: the paper's (``gas_spacing`` 3) 7.6k cells for 1180 particles, ~6 a
+particle, a gas at spacing 10 ~64, and 1024 allow spacings up to ~40, ten times the dilute limit
+of the contact statistics (README, Preparation)."""
+NEIGHBOR_CELLS_MIN = 2**22
+"""The cells allowed whatever the number of particles (a few milliseconds a build)."""
 
 
 @dataclass(frozen=True)
@@ -131,6 +143,10 @@ class PackingParams:
 
         if not isinstance(self.n, (int, np.integer)) or self.n <= 0:
             bad("n", f"must be a positive integer, got {self.n!r}")
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not math.isfinite(value):
+                bad(f.name, f"must be finite, got {value!r}")
         if not self.r_min > 0:
             bad("r_min", f"must be > 0, got {self.r_min!r}")
         if not self.r_max >= self.r_min:
@@ -152,6 +168,19 @@ class PackingParams:
             bad("width", f"must be at least 3 cells = {min_width:.3g} for r_max={self.r_max}, got {self.width!r}")
         if not self.gas_spacing >= 1.0:
             bad("gas_spacing", f"must be >= 1 (no initial overlaps), got {self.gas_spacing!r}")
+        cell = 2.0 * self.r_max + self.skin
+        columns = self.width // cell
+        cells = columns * (self.gas_height // cell + 1)
+        allowed = max(NEIGHBOR_CELLS_MIN, NEIGHBOR_CELLS_PER_PARTICLE * self.n)
+        if cells > allowed:
+            limit = (f"the {allowed:.3g} allowed for {self.n} particles ({NEIGHBOR_CELLS_PER_PARTICLE} a particle, "
+                     f"at least {NEIGHBOR_CELLS_MIN:.3g})")
+            if columns > allowed:
+                bad("width", f"a box {self.width:g} wide spans {columns:.3g} columns of neighbour-list cells, "
+                             f"more than {limit}")
+            bad("gas_spacing", f"the initial gas, {self.n} particles at spacing {self.gas_spacing:g} in a box "
+                               f"{self.width:g} wide, is {self.gas_height:.3g} high and spans {cells:.3g} "
+                               f"neighbour-list cells, more than {limit}: a denser gas or a wider box")
         for key in ("damping_ratio", "gas_speed", "floor_damping", "feed_height"):
             if not getattr(self, key) >= 0:
                 bad(key, f"must be >= 0, got {getattr(self, key)!r}")
