@@ -100,6 +100,7 @@ BAD_INPUTS = [
     ("qmodel", ["--seed", "-1", "-o", "{out}/q.h5"], "--seed"),
     ("qmodel", ["--lattice", "4d", "-o", "{out}/q.h5"], "--lattice"),
     ("qmodel", ["--lattice", "2d", "--p", "0.3", "-o", "{out}/q.h5"], "three bonds"),
+    ("qmodel", ["--size", "1000000", "-o", "{out}/q.h5"], "GiB, more than this machine's"),  # 6e4 GiB
     ("qmodel", ["-o", "{inp}/existing.csv"], "exists"),
     ("qmodel", ["-o", "{out}/q.txt"], ".csv"),
     # inspect
@@ -173,6 +174,43 @@ def test_usage_errors_exit_2_and_failures_exit_1(files, tmp_path):
         assert res.stderr.startswith("granstat") and "Traceback" not in res.stderr
     res = granstat("--debug", "wall-forces", files / "few.csv")
     assert "Traceback" in res.stderr  # --debug shows it
+
+
+def test_memory_that_cannot_be_had_is_one_line(tmp_path, monkeypatch, capsys):
+    """A run that runs out of memory (numpy's and numba's MemoryError) says so in one line and
+    exits 1, leaving no output behind."""
+    from granstat import cli, qmodel
+
+    def no_memory(self, *args, **kwargs):
+        raise MemoryError("Allocation failed (probably too large).")
+
+    monkeypatch.setattr(qmodel.QModel, "run", no_memory)
+    assert cli.main(["qmodel", "--size", "8", "--layers", "4", "-o", str(tmp_path / "q.h5")]) == 1
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines == ["granstat qmodel: not enough memory: Allocation failed (probably too large)."]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_q_model_memory_estimate_is_what_a_run_holds():
+    """memory_bytes against the peak resident memory of real runs: the difference between a 3D
+    layer of 2048^2 and one of 1024^2 sites (64 bytes a site: the weights and three q's of two
+    layers) agrees to 10 %, whatever the interpreter and numba hold besides."""
+    import subprocess
+
+    from granstat.qmodel import QModel
+
+    code = ("import resource, sys; from granstat.qmodel import QModel; "
+            "QModel(lattice='3d').run(3, int(sys.argv[1]), seed=0); "
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)")
+
+    def peak(size: int) -> int:
+        out = subprocess.run([sys.executable, "-c", code, str(size)], capture_output=True, text=True, check=True)
+        return int(out.stdout.split()[-1])
+
+    m = QModel(lattice="3d")
+    expected = m.memory_bytes(3, 2048) - m.memory_bytes(3, 1024)
+    assert expected == 64 * (2048**2 - 1024**2)
+    assert abs((peak(2048) - peak(1024)) / expected - 1.0) < 0.1
 
 
 def test_version_and_help_show_defaults_and_units():

@@ -306,6 +306,10 @@ def _cmd_qmodel(args: argparse.Namespace) -> int:
         model = QModel(lattice=args.lattice, p=args.p, p_bottom=args.p_bottom, injection=args.injection)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    need, memory = model.memory_bytes(args.layers, args.size, args.realizations), _physical_memory()
+    if memory is not None and need > memory:
+        raise UsageError(f"--size {args.size}, --layers {args.layers}, --realizations {args.realizations}: the run "
+                         f"would hold {need / 2**30:.3g} GiB, more than this machine's {memory / 2**30:.3g} GiB")
     out = check_output(args.output, "output", force=args.force, suffixes=(".h5", ".hdf5", ".csv"))
     progress = Progress(args.realizations)
     res = model.run(args.layers, args.size, args.seed, args.realizations,
@@ -696,12 +700,20 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     return ap
 
 
+def _physical_memory() -> int | None:
+    """This machine's memory in bytes, or ``None`` where the system does not say."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
 def _reported(exc: Exception) -> bool:
     """Whether a failure is reported in one line: granstat's own errors, bad values (a
-    :class:`granstat.io.FormatError` is one), files that cannot be read or written, and packings
-    that do not come to rest (:class:`granstat.packing.PackingError`; only a command that has
-    imported that module can raise it, so the test does not import it)."""
-    if isinstance(exc, (CommandError, ValueError, OSError)):
+    :class:`granstat.io.FormatError` is one), files that cannot be read or written, memory that
+    cannot be had, and packings that do not come to rest (:class:`granstat.packing.PackingError`;
+    only a command that has imported that module can raise it, so the test does not import it)."""
+    if isinstance(exc, (CommandError, ValueError, OSError, MemoryError)):
         return True
     packing = sys.modules.get(f"{__package__}.packing")
     return packing is not None and isinstance(exc, packing.PackingError)
@@ -738,7 +750,8 @@ def main(argv: list[str] | None = None) -> int:
         if debug or not _reported(exc):
             raise
         code = exc.exit_code if isinstance(exc, CommandError) else EXIT_FAILURE
-        print(f"{prog}: {_one_line(exc)}", file=sys.stderr)
+        text = _one_line(exc)
+        print(f"{prog}: {'not enough memory: ' + text if isinstance(exc, MemoryError) else text}", file=sys.stderr)
         return code
     except KeyboardInterrupt as exc:
         if debug:

@@ -278,6 +278,14 @@ class QModel:
     def sites_per_layer(self, size: int) -> int:
         return size ** LATTICES[self.lattice][1]
 
+    def memory_bytes(self, layers: int, size: int, realizations: int = 1) -> int:
+        """Bytes of the arrays :meth:`run` holds at once: the weights and the q's of two layers
+        (8 bytes a site each, and a q per bond) and the per-layer records."""
+        nb, _ = LATTICES[self.lattice]
+        two_layers = 2 * self.sites_per_layer(size) * (1 + nb) * 8
+        records = layers * (2 * (self.nbins + 1) + nb + 1) * 8 + 3 * realizations * layers * 8
+        return two_layers + records
+
     def run(self, layers: int, size: int, seed: int, realizations: int = 1,
             progress: Callable[[int, int], None] | None = None) -> QModelResult:
         """Run ``realizations`` independent columns of ``layers`` layers with
