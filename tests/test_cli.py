@@ -445,3 +445,34 @@ def test_analyse_prints_the_paper_numbers_of_any_packing_file(tmp_path, small_pa
     # the scatter subsample is seeded by the provenance seed; the printed numbers do not use it
     for key in ("rho_bulk", "rho_bottom", "table2_pct", "coordination_bulk", "top_surface", "f2_bulk"):
         np.testing.assert_allclose(a[key]["value"], b[key]["value"])
+
+
+def test_a_bulk_window_above_the_packings_is_said_to_determine_nothing(tmp_path, small_packings):
+    """The small packings' top is at h ~ 15: a bulk of 100 <= h < 120 holds no particle, so every
+    bulk number is nan (not the 0 +- 0 fractions and a peak at the first bin that an empty
+    histogram gave), the bottom's numbers stand, nothing warns, and analyse says so; packings
+    without a single contact (one grain on the floor) are measured too."""
+    import warnings
+
+    from granstat.analysis import AnalysisConfig
+    from granstat.engine import PackingParams, make_packing
+    from granstat.io import write_packings
+    from granstat.measurement import EnsembleMeasurement
+    from granstat.summary import paper_numbers
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        m = EnsembleMeasurement(AnalysisConfig(bulk=(100.0, 120.0))).accumulate(enumerate(small_packings))
+        numbers = paper_numbers(m)
+        lone = [make_packing(PackingParams(n=1, width=5.0), seed=s) for s in range(2)]
+        assert lone[0].contact_pairs.shape[0] == 0
+        lone_numbers = paper_numbers(EnsembleMeasurement(AnalysisConfig()).accumulate(enumerate(lone)))
+    for key in ("rho_bulk", "table2_pct", "coordination_bulk", "f2_bulk", "w2_bulk", "pf_peak"):
+        assert np.all(np.isnan(numbers[key][0])) and np.all(np.isnan(numbers[key][1])), key
+        assert np.all(np.isnan(lone_numbers[key][0])), key
+    assert abs(numbers["rho_bottom"][0].sum() - 1) < 0.02 and 10 < numbers["top_surface"][0] < 20
+    np.testing.assert_allclose(lone_numbers["rho_bottom"][0], [1, 0, 0, 0, 0])  # no grain above it
+    path = tmp_path / "p.h5"
+    write_packings(path, list(enumerate(small_packings)))
+    res = granstat("analyse", path, "--bulk", "100", "120", check_rc=0)
+    assert "note: no particle lies in the bulk 100 <= h < 120" in res.stdout and "Warning" not in res.stderr

@@ -92,8 +92,10 @@ class ContactNetwork:
         self._topo_intralayer = self._is_bottom[a] & self._is_bottom[b]
         # per-particle results are computed here, not cached lazily: a second
         # compute() on another packing must never return the first one's
-        self._weights = p.mass * units.GRAVITY + np.bincount(self._lower, weights=self._force_z, minlength=n)
-        wb = np.bincount(self._upper, weights=self._force_z, minlength=n)
+        # (a weighted bincount of no contacts is integer zeros: the float sums are asked for)
+        self._weights = p.mass * units.GRAVITY + np.bincount(self._lower, weights=self._force_z,
+                                                             minlength=n).astype(np.float64, copy=False)
+        wb = np.bincount(self._upper, weights=self._force_z, minlength=n).astype(np.float64, copy=False)
         wb[p.wall_particles] += p.wall_force
         self._weights_from_below = wb
         self._top_surface = _top_surface(p)

@@ -440,6 +440,10 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
     numbers = paper_numbers(m)
     print(f"{m.realizations} packings from {len(args.files)} file(s); bulk {config.bulk[0]:g} <= h < "
           f"{config.bulk[1]:g}; n_c rules: bulk {config.nc_rule_bulk}, bottom {config.nc_rule_bottom}")
+    if np.all(np.isnan(numbers["rho_bulk"][0])):
+        print(f"note: no particle lies in the bulk {config.bulk[0]:g} <= h < {config.bulk[1]:g} (the top surface is "
+              f"at h = {float(numbers['top_surface'][0]):.3g}): the bulk's numbers are not determined (nan); "
+              f"choose the bulk with --bulk LO HI")
     for name, (value, error) in numbers.items():
         if value.ndim == 0:
             print(f"{name:18s} {value:.4f} +- {error:.4f}")

@@ -257,7 +257,8 @@ class WeightStatistics(Accumulator):
             h.add_realization(ws / ws.mean() if ws.size else ws, v.nc_bulk[sel])
         self.w_bulk_ncnb.add_realization(v.w[bp], v.nc_all[bp] * _K + v.nb[bp])
         self.ncnb_bulk.add_realization(v.nb[bp], v.nc_all[bp])
-        self.coordination_bulk.add_realization([np.mean(v.nc_all[bp] + v.nb[bp])], v.index)
+        ncnb = v.nc_all[bp] + v.nb[bp]
+        self.coordination_bulk.add_realization([np.mean(ncnb) if ncnb.size else np.nan], v.index)
 
 
 class SortedAngles(Accumulator):

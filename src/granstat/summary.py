@@ -39,8 +39,11 @@ def rho_nc(m: EnsembleMeasurement, region: str, rule: str | None = None) -> tupl
     under ``rule`` (default: the configured rule of the region), with errors."""
     c = m.config
     rule = rule or (c.nc_rule_bulk if region == "bulk" else c.nc_rule_bottom)
-    dens, err = m.rules.region(region).density()
+    h = m.rules.region(region)
+    dens, err = h.density()
     g = c.variant_index(rule)
+    if h.total()[g] == 0:  # no particle in the region: the fractions are not determined
+        return np.full_like(dens[g], np.nan), np.full_like(err[g], np.nan)
     return dens[g], err[g]
 
 
@@ -104,6 +107,8 @@ def peak_position(h: Histogram, lo: float = 0.2, hi: float = 2.0) -> Value:
     weighted parabola through the bins within 0.3 of the highest bin in [lo, hi]."""
     x, dens, err = pdf(h)
     sel = (x >= lo) & (x <= hi)
+    if not np.any(dens[sel] > 0):  # no force in [lo, hi]: no peak to find
+        return Value(np.nan, np.nan)
     k = np.flatnonzero(sel)[np.argmax(dens[sel])]
     near = np.abs(x - x[k]) <= 0.3 + 1e-9
     w = 1.0 / np.maximum(err[near], 1e-12) ** 2
@@ -253,6 +258,8 @@ def bulk_value(m: EnsembleMeasurement, key: str, rescaling: str = "realization")
     prof = slice_profile(m, rescaling)
     lo, hi = m.config.bulk
     sel = (prof["h"] > lo) & (prof["h"] < hi) & np.isfinite(prof[key])
+    if not sel.any():  # no bulk slice holds a particle
+        return Value(np.nan, np.nan)
     return Value(float(np.mean(prof[key][sel])), float(np.sqrt(np.sum(prof[key + "_err"][sel] ** 2)) / sel.sum()))
 
 
@@ -292,6 +299,8 @@ def ncnb_table(m: EnsembleMeasurement, kmax: int = 4) -> tuple[np.ndarray, np.nd
     """rho_{n_c n_b} in the bulk (Table II), every contact counted: (fractions, errors), [n_c, n_b]."""
     h = m.weights.ncnb_bulk
     dens, err = h.density(h.total().sum())
+    if h.total().sum() == 0:  # no particle in the bulk
+        dens, err = np.full_like(dens, np.nan), np.full_like(err, np.nan)
     return dens[: kmax + 1, : kmax + 1], err[: kmax + 1, : kmax + 1]
 
 
