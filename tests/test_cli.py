@@ -130,6 +130,7 @@ BAD_INPUTS = [
     ("analyse", ["{out}/missing.h5"], "no such file"),
     ("analyse", ["{inp}/good.h5"], "at least 2"),
     ("analyse", ["{inp}/good.h5", "--bulk", "30", "10"], "bulk"),
+    ("analyse", ["{inp}/good.h5", "{inp}/./good.h5"], "given twice"),
     ("analyse", ["{inp}/good.h5", "--nc-rule-bulk", "steep"], "--nc-rule-bulk"),
     ("analyse", ["{inp}/foreign.h5"], "not a granstat.packings file"),
     ("analyse", ["{inp}/good.h5", "--json", "{inp}/existing.json"], "exists"),

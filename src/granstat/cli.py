@@ -423,9 +423,13 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
                                 nc_rule_bottom=args.nc_rule_bottom, intralayer_angle=args.intralayer_angle)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    seen: dict[Path, str] = {}
     for path in args.files:
         if not Path(path).is_file():
             raise UsageError(f"{path}: no such file")
+        same = seen.setdefault(Path(path).resolve(), path)
+        if same is not path:  # its realizations would count twice, and the errors shrink
+            raise UsageError(f"{path}: given twice" + (f" (as {same})" if same != path else ""))
     for flag, path, suffix in (("--json", args.json, ".json"), ("--csv", args.csv, ".csv")):
         if path:
             check_output(path, flag, force=args.force, suffixes=(suffix,))
