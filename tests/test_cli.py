@@ -27,6 +27,7 @@ def files(tmp_path_factory):
     d = tmp_path_factory.mktemp("inputs")
     granstat("pack", *SMALL, "--seeds", "0", "-o", d / "good.h5", check_rc=0)
     (d / "truncated.h5").write_bytes((d / "good.h5").read_bytes()[:3000])
+    (d / "copy.h5").write_bytes((d / "good.h5").read_bytes())
     with h5py.File(d / "foreign.h5", "w") as f:
         f["x"] = np.arange(3)
     (d / "garbage.h5").write_text("not hdf5")
@@ -131,6 +132,7 @@ BAD_INPUTS = [
     ("analyse", ["{inp}/good.h5"], "at least 2"),
     ("analyse", ["{inp}/good.h5", "--bulk", "30", "10"], "bulk"),
     ("analyse", ["{inp}/good.h5", "{inp}/./good.h5"], "given twice"),
+    ("analyse", ["{inp}/good.h5", "{inp}/copy.h5"], "counted twice"),
     ("analyse", ["{inp}/good.h5", "--nc-rule-bulk", "steep"], "--nc-rule-bulk"),
     ("analyse", ["{inp}/foreign.h5"], "not a granstat.packings file"),
     ("analyse", ["{inp}/good.h5", "--json", "{inp}/existing.json"], "exists"),

@@ -415,7 +415,7 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
 
     from .analysis import AnalysisConfig
     from .measurement import EnsembleMeasurement
-    from .io import atomic_output, read_inventory, read_packings
+    from .io import atomic_output, position_digests, read_inventory, read_packings
     from .summary import paper_numbers
 
     try:
@@ -436,6 +436,13 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
     count = sum(len(read_inventory(path)) for path in args.files)  # also checks every file's format
     if count < 2:
         raise CommandError(f"{count} realization(s) in {', '.join(map(str, args.files))}: errors need at least 2")
+    first_seen: dict[str, str] = {}
+    for path in args.files:  # a packing counted twice (copied into a second file) would shrink every error
+        for index, digest in position_digests(path):
+            where = f"{path} (realization {index})"
+            if digest in first_seen:
+                raise UsageError(f"{where}: the same packing as {first_seen[digest]}; it would be counted twice")
+            first_seen[digest] = where
     m = EnsembleMeasurement(config)
     progress = Progress(len(args.files))
     for k, path in enumerate(args.files, 1):

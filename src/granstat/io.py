@@ -39,6 +39,7 @@ so an interrupted file holds only whole realizations and can be resumed.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import tempfile
@@ -342,6 +343,15 @@ def read_inventory(path: str | os.PathLike) -> list[dict]:
             row.update({k: (v.item() if hasattr(v, "item") else v) for k, v in g.attrs.items()})
             out.append(row)
         return out
+
+
+def position_digests(path: str | os.PathLike) -> list[tuple[int, str]]:
+    """``(index, SHA-256 of its positions)`` of every realization in a packing file: two
+    realizations with the same digest are the same packing (``granstat analyse`` refuses to
+    count one twice)."""
+    with _open(Path(path)) as f:
+        return [(int(name), hashlib.sha256(np.ascontiguousarray(g["position"][()]).tobytes()).hexdigest())
+                for name, g in f["realizations"].items() if not name.startswith(".") and "position" in g]
 
 
 def partial_realizations(path: str | os.PathLike) -> list[str]:
