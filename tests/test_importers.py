@@ -197,6 +197,30 @@ def test_csv_import_with_several_realizations(tmp_path, small_packings):
         import_csv(tmp_path / "bad.csv", tmp_path / "c.csv", 8.0)
 
 
+def test_csv_import_of_a_packing_without_contacts_and_of_bad_radii(tmp_path, small_params):
+    """Grains resting on the floor alone: a contacts file with its header and no row imports them,
+    each carried by its wall force (before, pandas read the empty columns as text: 'not
+    numeric').  A radius or mass that is not > 0 is named before the units are made from them."""
+    from granstat.engine import make_packing
+
+    lone = make_packing(type(small_params)(n=3, width=5.0), seed=0)
+    assert lone.contact_pairs.shape[0] == 0 and lone.wall_particles.size == 3
+    wall = np.zeros(lone.n)
+    wall[lone.wall_particles] = lone.wall_force
+    rows = "".join(f"{i},{x!r},{z!r},{r!r},{m!r},{w!r}\n" for i, ((x, z), r, m, w)
+                   in enumerate(zip(lone.position.tolist(), lone.radius.tolist(), lone.mass.tolist(), wall.tolist())))
+    (tmp_path / "p.csv").write_text("id,x,z,radius,mass,wall_force\n" + rows)
+    (tmp_path / "c.csv").write_text("id1,id2,fx,fz\n")
+    out, report = import_csv(tmp_path / "p.csv", tmp_path / "c.csv", lone.width, length_unit=1.0, force_unit=1.0)
+    (_, got), = out
+    assert_same_packing(got, lone)
+    bad = rows.replace(f",{float(lone.radius[1])!r},", ",-0.5,", 1)
+    assert bad != rows
+    (tmp_path / "bad.csv").write_text("id,x,z,radius,mass,wall_force\n" + bad)
+    with pytest.raises(ImportError_, match="bad.csv: every radius must be finite and > 0"):
+        import_csv(tmp_path / "bad.csv", tmp_path / "c.csv", lone.width)
+
+
 @needs_lammps
 def test_a_real_lammps_packing_is_static_and_like_granstats(tmp_path):
     """LAMMPS from granstat's initial gas: the imported packing passes the static check

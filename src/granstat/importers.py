@@ -90,11 +90,15 @@ class ImportReport:
 
 
 def source_units(radius: np.ndarray, mass: np.ndarray, gravity: float = 1.0, length_unit: float | None = None,
-                 force_unit: float | None = None) -> Units:
-    """The granstat units in the source's units (see the module docstring)."""
+                 force_unit: float | None = None, where: str = "the source") -> Units:
+    """The granstat units in the source's units (see the module docstring); ``where`` names the
+    source of ``radius`` and ``mass`` in an error."""
     radius, mass = np.asarray(radius, float), np.asarray(mass, float)
     if not (math.isfinite(gravity) and gravity > 0):
         raise ImportError_(f"gravity must be > 0, got {gravity!r}")
+    for name, arr in (("radius", radius), ("mass", mass)):
+        if not np.all(np.isfinite(arr) & (arr > 0)):
+            raise ImportError_(f"{where}: every {name} must be finite and > 0 (the units are made from them)")
     r_mean = float(radius.mean())
     if length_unit is None:
         length_unit = 2.0 * r_mean
@@ -380,7 +384,7 @@ def import_lammps(atom_files: Sequence[str], contact_files: Sequence[str], colum
     all_m = np.concatenate([a.column(columns["mass"]) for a in atoms])
     if all_r.size == 0:
         raise ImportError_(f"{atom_files[0]}: no atoms")
-    u = source_units(all_r, all_m, gravity, length_unit, force_unit)
+    u = source_units(all_r, all_m, gravity, length_unit, force_unit, where=str(atom_files[0]))
     report = ImportReport(units=u)
     out = []
     for index, (a, p) in enumerate(zip(atoms, pairs)):
@@ -440,6 +444,8 @@ def import_csv(particles_path: str, contacts_path: str, width: float, *, floor: 
         missing = [c for c in needed if c not in df.columns]
         if missing:
             raise ImportError_(f"{path}: missing column(s) {', '.join(missing)} ({what} need {', '.join(needed)})")
+        if df.empty:  # a header alone (no contacts, say): pandas reads its columns as text
+            df = df.astype(np.float64)
         for c in needed + tuple(c for c in ("realization", "wall_force") if c in df.columns):
             if not pd.api.types.is_numeric_dtype(df[c]):
                 raise ImportError_(f"{path}: column {c!r} is not numeric")
@@ -449,7 +455,8 @@ def import_csv(particles_path: str, contacts_path: str, width: float, *, floor: 
     if tables["particles"].empty:
         raise ImportError_(f"{particles_path}: no particles")
     parts, cons = tables["particles"], tables["contacts"]
-    u = source_units(parts["radius"].to_numpy(float), parts["mass"].to_numpy(float), gravity, length_unit, force_unit)
+    u = source_units(parts["radius"].to_numpy(float), parts["mass"].to_numpy(float), gravity, length_unit, force_unit,
+                     where=str(particles_path))
     report = ImportReport(units=u)
     out = []
     extra = set(cons["realization"]) - set(parts["realization"])
