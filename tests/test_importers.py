@@ -72,6 +72,23 @@ def test_lammps_round_trip_recovers_the_arrays(tmp_path, small_packings, sign):
     assert report.sign.startswith("force on the first" if sign > 0 else "force on the second")
 
 
+def test_a_lammps_timestep_without_pairs_is_a_packing_without_contacts(tmp_path, small_packings, small_params):
+    """`dump local` writes 'ITEM: NUMBER OF ENTRIES 0' and no row when no pair is within the
+    cutoff (grains resting on the floor alone): that timestep imports with no contact (before, the
+    empty body failed to reshape: 'a row is not all numbers'), beside one with contacts."""
+    from granstat.engine import make_packing
+
+    lone = make_packing(type(small_params)(n=3, width=5.0), seed=0)
+    assert lone.contact_pairs.shape[0] == 0
+    write_lammps_dumps([lone, small_packings[0]], tmp_path / "a.dump", tmp_path / "p.dump")
+    assert "ITEM: NUMBER OF ENTRIES\n0\n" in (tmp_path / "p.dump").read_text()
+    out, report = import_lammps([tmp_path / "a.dump"], [tmp_path / "p.dump"], default_lammps_columns("y"),
+                                length_unit=1.0, force_unit=1.0)
+    for (_, got), want in zip(out, (lone, small_packings[0])):
+        assert_same_packing(got, want)
+        assert net_force_residual(got).max() < 1e-3
+
+
 def test_lammps_import_converts_units_and_states_them(tmp_path, small_packings):
     """Dumps in other units (lengths x 3.7, forces x 250): the default units bring back granstat's."""
     write_lammps_dumps(small_packings[:1], tmp_path / "a.dump", tmp_path / "p.dump", scale_length=3.7,

@@ -306,7 +306,8 @@ def read_dump(path: str) -> list[DumpFrame]:
         if len(body) < rows:
             raise ImportError_(f"{path}: timestep {step}: {rows} rows announced, {len(body)} present (truncated?)")
         try:
-            data = np.array([[float(v) for v in line.split()] for line in body], dtype=np.float64).reshape(rows, -1)
+            data = np.array([[float(v) for v in line.split()] for line in body],
+                            dtype=np.float64).reshape(rows, len(columns))  # rows = 0: no pair at all
         except ValueError:
             raise ImportError_(f"{path}: timestep {step}: a row is not all numbers or has the wrong length") from None
         if rows and data.shape[1] != len(columns):
