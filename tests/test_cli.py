@@ -196,24 +196,24 @@ def test_memory_that_cannot_be_had_is_one_line(tmp_path, monkeypatch, capsys):
 
 def test_the_q_model_memory_estimate_is_what_a_run_holds():
     """memory_bytes against the peak resident memory of real runs: the difference between a 3D
-    layer of 2048^2 and one of 1024^2 sites (64 bytes a site: the weights and three q's of two
-    layers) agrees to 10 %, whatever the interpreter and numba hold besides."""
-    import subprocess
-
+    layer of 4096^2 and one of 3072^2 sites (64 bytes a site: the weights and three q's of two
+    layers) agrees to 10 % (0.4 % here), whatever the interpreter and numba hold besides.  The
+    layers are large enough that the run's peak lies above the kernel's compilation (~0.5 GB)."""
     from granstat.qmodel import QModel
 
-    code = ("import resource, sys; from granstat.qmodel import QModel; "
-            "QModel(lattice='3d').run(3, int(sys.argv[1]), seed=0); "
+    code = ("import resource, sys; from granstat.qmodel import QModel; m = QModel(lattice='3d'); "
+            "m.run(3, 8, seed=0); m.run(3, int(sys.argv[1]), seed=0); "
             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)")
 
     def peak(size: int) -> int:
         out = subprocess.run([sys.executable, "-c", code, str(size)], capture_output=True, text=True, check=True)
         return int(out.stdout.split()[-1])
 
+    peak(8)  # compiles the kernel into numba's cache: what compiling keeps would add ~60 MB to one run
     m = QModel(lattice="3d")
-    expected = m.memory_bytes(3, 2048) - m.memory_bytes(3, 1024)
-    assert expected == 64 * (2048**2 - 1024**2)
-    assert abs((peak(2048) - peak(1024)) / expected - 1.0) < 0.1
+    expected = m.memory_bytes(3, 4096) - m.memory_bytes(3, 3072)
+    assert expected == 64 * (4096**2 - 3072**2)
+    assert abs((peak(4096) - peak(3072)) / expected - 1.0) < 0.1
 
 
 def test_version_and_help_show_defaults_and_units():
