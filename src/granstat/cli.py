@@ -427,9 +427,10 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
     for path in args.files:
         if not Path(path).is_file():
             raise UsageError(f"{path}: no such file")
-        same = seen.setdefault(Path(path).resolve(), path)
-        if same is not path:  # its realizations would count twice, and the errors shrink
-            raise UsageError(f"{path}: given twice" + (f" (as {same})" if same != path else ""))
+        key = Path(path).resolve()
+        if key in seen:  # its realizations would count twice, and the errors shrink
+            raise UsageError(f"{path}: given twice" + (f" (as {seen[key]})" if str(seen[key]) != str(path) else ""))
+        seen[key] = path
     for flag, path, suffix in (("--json", args.json, ".json"), ("--csv", args.csv, ".csv")):
         if path:
             check_output(path, flag, force=args.force, suffixes=(suffix,))
