@@ -396,6 +396,33 @@ def test_interrupted_pack_keeps_its_realizations_and_resumes_to_the_same_bytes(t
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], "temporary files left behind"
 
 
+def test_sigterm_stops_a_packing_mid_kernel(tmp_path):
+    """Ten grains in a box 1000 d wide never all rest (a grain slides on the frictionless floor),
+    so this packing runs until its 2e9 steps, hours.  SIGTERM stops it within one poll of the
+    kernel's worker thread (granstat.engine.run_kernel), not when the packing is done: the
+    command ends long before the hang guard's 60 s, says so in one line and exits 130."""
+    granstat("pack", "--n", "10", "--width", "5", "--seeds", "0", "-o", tmp_path / "warm.h5", check_rc=0)
+    # numba's cache is filled: the long run below is inside its kernel within seconds
+    out = tmp_path / "long.h5"
+    proc = subprocess.Popen([sys.executable, "-m", "granstat.cli", "pack", "--n", "10", "--width", "1000",
+                             "--protocol", "md", "--seeds", "0", "--max-steps", "2000000000", "-o", str(out)],
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(6.0)  # imports, the gas, the kernel's load from numba's cache: then inside the kernel
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGTERM)
+        rest = proc.communicate(timeout=60)[1]
+    finally:
+        proc.kill()  # a run that did not stop (no effect on one that did)
+        proc.wait()
+    assert proc.returncode == 130, rest
+    assert rest.strip().splitlines()[-1].startswith("granstat pack: interrupted; 0 complete realizations kept")
+    assert "Traceback" not in rest
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], "temporary files left behind"
+    res = granstat("inspect", out, check_rc=0)  # a valid file without realizations: no residual to give
+    assert "0 valid realizations, no force balance to check" in res.stdout and "nan" not in res.stdout
+
+
 def test_inspect_names_stale_temporaries_and_validates_datasets(tmp_path, files):
     path = tmp_path / "p.h5"
     path.write_bytes((files / "good.h5").read_bytes())

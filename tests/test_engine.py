@@ -299,6 +299,36 @@ def test_a_packing_resumed_across_neighbour_list_overflows_equals_an_uninterrupt
         np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
 
 
+def test_an_interrupt_stops_the_kernel_within_stop_every_steps_and_leaves_no_thread():
+    """Ctrl-C (here from a timer thread, as a signal handler raises it in the main thread) is
+    handled while the kernel runs in its worker thread: the kernel sees ``stop`` at its next
+    multiple of STOP_EVERY steps and returns long before its 10^8 steps (~a minute for 30
+    grains), and the interrupt propagates.  Were the flag's read hoisted out of the loop, or the
+    kernel to hold the GIL, the run would end at max_steps and this would fail."""
+    import _thread
+    import threading
+
+    from granstat import kernels
+    from granstat.engine import _grains, initial_gas, kernel_settings, run_kernel
+
+    params = PackingParams(n=30, width=6.0)
+    pos, vel, r = initial_gas(params, np.random.default_rng(0))
+    g = _grains(pos, vel, r, params)
+    settings = kernel_settings(params, dt=params.dt, max_steps=10**8, static_criterion=False)
+    run_kernel(g, kernels.verlet_buffers(params.n, 64 * params.n), settings._replace(max_steps=10),
+               kernels.new_state(params.dt, 0.0), kernels.no_feed(params.n))  # loaded: the interrupt comes mid-run
+    state = kernels.new_state(params.dt, 0.0)
+    timer = threading.Timer(1.0, _thread.interrupt_main)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        run_kernel(g, kernels.verlet_buffers(params.n, 64 * params.n), settings, state, kernels.no_feed(params.n))
+    timer.join()
+    steps = int(state[0]["steps"])
+    assert 0 < steps < 10**8 and steps % kernels.STOP_EVERY == 0 and state[0]["stop"] == 1
+    assert not [t for t in threading.enumerate() if t.name == "granstat-kernel"]
+    assert np.all(np.isfinite(g.x)) and np.all(np.isfinite(g.vz))  # a whole step's state
+
+
 def test_status_codes_are_named():
     from granstat.engine import Status
 

@@ -286,8 +286,8 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             status = EXIT_FAILURE
             continue
         worst = max(residuals.values(), default=float("nan"))
-        print(f"{path}: {len(rows)} valid realizations, worst force residual {worst:.2e} m g; "
-              f"parameters {json.dumps(params, sort_keys=True)}")
+        balance = f"worst force residual {worst:.2e} m g" if rows else "no force balance to check"
+        print(f"{path}: {len(rows)} valid realizations, {balance}; parameters {json.dumps(params, sort_keys=True)}")
         if partial:
             print(f"{path}: {len(partial)} interrupted append(s) {partial} (ignored; removed by pack --resume)")
         for r in rows:

@@ -28,7 +28,8 @@ Structures
 * :class:`KernelSettings` -- every scalar the loop reads, derived from
   :class:`granstat.params.PackingParams` by :func:`granstat.engine.kernel_settings`.
 * :data:`KERNEL_STATE` -- ``dt``, FIRE's ``alpha``, the last static measures, the step and phase
-  counters, and ``mid_step`` (an overflow of the Verlet list returned between drift and force).
+  counters, ``mid_step`` (an overflow of the Verlet list returned between drift and force), and
+  ``stop``, which another thread sets to ask the loop to return (:data:`STOP_EVERY`).
 
 Speed
 -----
@@ -93,6 +94,10 @@ class Status(enum.IntEnum):
     """Blew up: a particle fell through the floor or flew above the ceiling."""
     NB_OVERFLOW = 4
     """The Verlet list outgrew its buffers; called again with larger ones, the kernel resumes exactly."""
+    STOPPED = 5
+    """Asked to return (``stop`` of :data:`KERNEL_STATE` set by another thread while the kernel ran,
+    which releases the GIL): the state is that of a whole step, but the loop's lists are not
+    saved, so a call that continues from it is not the same trajectory to the bit."""
 
 
 class Phase(enum.IntEnum):
@@ -106,7 +111,7 @@ class Phase(enum.IntEnum):
 
 # numba freezes module globals as compile-time constants
 _GRAVITY = units.GRAVITY
-_STATIC, _STEP_CAP, _NAN, _LEFT_BOX, _NB_OVERFLOW = (int(v) for v in Status)
+_STATIC, _STEP_CAP, _NAN, _LEFT_BOX, _NB_OVERFLOW, _STOPPED = (int(v) for v in Status)
 _PHASE_MD, _PHASE_FIRE = int(Phase.MD), int(Phase.FIRE)
 
 
@@ -268,6 +273,7 @@ KERNEL_STATE = np.dtype([
     ("release_level", np.float64),
     ("feed_drop", np.float64),
     ("dt_static", np.float64),
+    ("stop", np.int64),
 ])
 """The stepping loop's mutable state (a record array of length 1): step ``dt``, FIRE's ``alpha``,
 the last static measures (kinetic energy per particle, max force residual), the step counter,
@@ -277,7 +283,13 @@ ran on it (:func:`contact_list`), the step at which FIRE started, the first chec
 fell faster than :data:`FALL_SPEED` (the end of the fall; a diagnostic), whether a call returned
 between drift and force (:attr:`Status.NB_OVERFLOW`), the number of grains the :class:`Feed`
 still carries, the height below which it releases them and the distance it has moved them, and
-the adaptive MD step's cap from the contacts present at the last static check (``dt_static``)."""
+the adaptive MD step's cap from the contacts present at the last static check (``dt_static``),
+and ``stop``: set to 1 by another thread, it makes :func:`run` return :attr:`Status.STOPPED` within
+:data:`STOP_EVERY` steps."""
+
+STOP_EVERY = 256
+"""Steps between two reads of ``stop`` (:data:`KERNEL_STATE`) in :func:`run`: a few milliseconds
+of a paper-size packing, so that a signal handled by the caller's thread stops the kernel at once."""
 
 
 def new_state(dt: float, alpha: float) -> np.ndarray:
@@ -1547,12 +1559,15 @@ def _square(a, out):
         out[i] = a[i] * a[i]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", nogil=True)
 def run(g, nb, s, state, feed):
     """Advance the packing until static, the step cap, or a blow-up; returns a :class:`Status`.
 
     ``g`` (:class:`Grains`), ``feed`` (:class:`Feed`) and ``state`` (:data:`KERNEL_STATE`) are
-    advanced in place.  The feed's release level is the top ``z + r`` of the grains at rest on
+    advanced in place.  The kernel releases the GIL, so that it can run in a worker thread while
+    the calling thread handles signals, and returns :attr:`Status.STOPPED` within
+    :data:`STOP_EVERY` steps once that thread sets ``state["stop"]``
+    (:func:`granstat.engine.run_kernel`); reading the flag changes no bit.  The feed's release level is the top ``z + r`` of the grains at rest on
     the deposit (released, touched, slower than a tenth of :data:`FALL_SPEED`: a grain that bounces
     off the deposit and is struck in the air does not count), plus ``feed_height``; it only rises
     (a level below the deposit's top does no harm: a carried grain that is struck is released),
@@ -1881,6 +1896,9 @@ def run(g, nb, s, state, feed):
                 if st.hold >= s.hold_checks:
                     status = _STATIC
                     break
+        if st.steps % STOP_EVERY == 0 and st.stop != 0:
+            status = _STOPPED
+            break
     _place_carried(z, feed, st.feed_drop, n_live, n)
     st.dt = dt
     st.alpha = alpha

@@ -30,7 +30,7 @@ NEIGHBOR_CELLS_PER_PARTICLE = 1024
 over cells of ``2 r_max + skin`` covering the box's width and the particles' height
 (:func:`granstat.kernels.build_neighbors`), and every build passes over all of them, so a box or
 a gas far wider or higher than its grains need makes a run whose builds alone take hours (or
-whose cell count overflows), and which a signal cannot stop until the kernel returns.  A gas
+whose cell count overflows), each beyond the reach of a signal until it ends.  A gas
 needs about ``(2 r_max gas_spacing / (2 r_max + skin))^2`` cells a particle: the paper's
 (``gas_spacing`` 3) 7.6k cells for 1180 particles, ~6 a particle, a gas at spacing 10 ~64, and
 1024 allow spacings up to ~40, ten times the dilute limit of the contact statistics (README,
