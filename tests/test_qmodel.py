@@ -99,6 +99,53 @@ def test_result_is_independent_of_thread_count():
     assert not np.array_equal(a.w2, model.run(30, 150, seed=5).w2)
 
 
+def test_a_realization_runs_on_the_callers_thread_count_in_its_worker(monkeypatch):
+    """numba's thread count is per thread: the worker that runs a realization (so that a signal
+    can stop it) must take the caller's, as the workflow sets it to the job's share of cores."""
+    from granstat import qmodel
+
+    seen = []
+    monkeypatch.setattr(qmodel, "_run", lambda *args: seen.append(numba.get_num_threads()) or 0)
+    n0 = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        QModel(lattice="2d").run(30, 100, seed=1, realizations=2)
+    finally:
+        numba.set_num_threads(n0)
+    assert seen == [1, 1]
+
+
+def test_an_interrupt_stops_a_realization_at_the_next_layer():
+    """Ctrl-C (from a timer thread, as a signal handler raises it in the main thread) while a
+    realization of 2000 layers of 10^6 sites runs (~20 s) sets the stop flag, which the kernel
+    reads at each layer: it returns with layers left unreached, and the interrupt propagates."""
+    import _thread
+    import threading
+
+    from granstat import qmodel
+    from granstat.interrupt import run_interruptibly
+
+    layers, nsites, nbins = 2000, 1_000_000, 120
+    model = QModel(lattice="2d")
+    hist = [np.zeros((layers, nbins + 1), dtype=np.int64) for _ in range(2)]
+    w2, qw2, total = np.zeros(layers), np.zeros(layers), np.zeros(layers)
+    rho = np.zeros((layers, 3), dtype=np.int64)
+    stop = np.zeros(1, dtype=np.int64)
+
+    def realization(n_layers):
+        return qmodel._run(0, 2, nsites, nsites, n_layers, np.zeros(layers), True, np.uint64(3), model.w_max,
+                           model.qw_max, nbins, hist[0], hist[1], w2, qw2, total, rho, stop)
+
+    assert run_interruptibly(lambda: realization(3), stop) == 0  # loaded: the interrupt comes mid-run
+    timer = threading.Timer(1.0, _thread.interrupt_main)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        run_interruptibly(lambda: realization(layers), stop)
+    timer.join()
+    assert stop[0] == 1 and total[3] > 0 and total[-1] == 0
+    assert not [t for t in threading.enumerate() if t.name == "granstat-kernel"]
+
+
 def _relaxation_exponent(res, t_lo, t_hi, limit):
     w2, err = res.w2_mean()
     t = np.arange(w2.size)

@@ -106,11 +106,11 @@ Design
 from __future__ import annotations
 
 import math
-import threading
 
 import numpy as np
 
 from . import kernels, units
+from .interrupt import run_interruptibly
 from .kernels import Status
 from .packing import Packing, PackingError, net_force_residual  # noqa: F401 (what the engine makes)
 from .params import DEPOSITIONS, GASES, PROTOCOLS, PackingParams  # noqa: F401 (the engine's parameters)
@@ -240,50 +240,12 @@ def kernel_settings(params: PackingParams, *, dt: float | None = None, max_steps
         fire_n_min=int(params.fire_n_min))
 
 
-KERNEL_POLL = 0.1
-"""Seconds between two looks of the calling thread at its worker (:func:`run_kernel`).  On POSIX a
-signal interrupts the wait at once whatever this is; where it does not (Windows), it is handled
-within this time."""
-
-
 def run_kernel(grains: kernels.Grains, nb: kernels.VerletList, settings: kernels.KernelSettings,
                state: np.ndarray, feed: kernels.Feed) -> Status:
-    """:func:`granstat.kernels.run` in a worker thread, the calling thread waiting for it.
-
-    A numba kernel cannot be interrupted: Python handles a signal only between two of its own
-    instructions, so Ctrl-C or SIGTERM would wait until the packing is done (hours for a large
-    one).  The kernel releases the GIL and runs in a thread instead; the waiting thread handles the
-    signal, whose exception (``KeyboardInterrupt``, or the command line's for SIGTERM) sets
-    ``state["stop"]``, waits for the kernel to return (within :data:`granstat.kernels.STOP_EVERY`
-    steps) and propagates.  The kernel's arithmetic is the same in any thread: the same bits."""
-    outcome: list = []
-    done = threading.Event()
-
-    def work() -> None:
-        try:
-            outcome.append(kernels.run(grains, nb, settings, state, feed))
-        except BaseException as exc:  # e.g. MemoryError from an allocation inside the kernel
-            outcome.append(exc)
-        finally:
-            done.set()
-
-    # waits on an Event, not on Thread.join: a join interrupted by a signal marks the thread as
-    # finished while it still runs (CPython 3.11), and a second join would return at once
-    worker = threading.Thread(target=work, name="granstat-kernel", daemon=True)
-    try:
-        worker.start()  # inside: the worker may hold the GIL for seconds while numba loads the kernel
-        while not done.wait(KERNEL_POLL):
-            pass
-    except BaseException:
-        state[0]["stop"] = 1
-        if worker.ident is not None:  # started
-            done.wait()
-            worker.join()
-        raise
-    worker.join()
-    if isinstance(outcome[0], BaseException):
-        raise outcome[0]
-    return Status(outcome[0])
+    """:func:`granstat.kernels.run` in a worker thread (:func:`granstat.interrupt.run_interruptibly`),
+    so that Ctrl-C or SIGTERM stop it within :data:`granstat.kernels.STOP_EVERY` steps instead of
+    when the packing is done (hours for a large one).  The same bits as a call in this thread."""
+    return Status(run_interruptibly(lambda: kernels.run(grains, nb, settings, state, feed), state["stop"]))
 
 
 def _run(grains: kernels.Grains, settings: kernels.KernelSettings, state: np.ndarray, capacity: int,

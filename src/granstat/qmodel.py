@@ -23,6 +23,8 @@ the last layer (the paper: p = 0.3 in the bulk, 0.9 into the bottom layer).
 Determinism: random numbers are a counter-based hash (splitmix64) of
 ``(seed, layer, site, draw)``, and every reduction is done over fixed chunks
 of sites in chunk order, so results are bit-identical for any thread count.
+Each realization runs in a worker thread (:mod:`granstat.interrupt`) and reads a stop flag at
+the start of each layer, so that Ctrl-C or SIGTERM stop a large run within one layer.
 
 Recorded per layer ``t`` (over all sites of all realizations): histograms of
 ``w = W / <W>_t`` and of the bond quantity ``q w`` rescaled to unit mean
@@ -40,6 +42,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from .interrupt import run_interruptibly
 from .qmodel_result import QModelResult  # noqa: F401 (what the q-model returns)
 
 LATTICES = {"2d": (2, 1), "2d3": (3, 1), "3d": (3, 2)}  # name: (bonds per site, lateral dims)
@@ -124,8 +127,10 @@ def _parents(kind, L, nsites, s, b):
 
 @numba.njit(parallel=True, cache=True)
 def _run(kind, nb, L, nsites, layers, p_layer, injection, key0, w_edges_max, qw_edges_max, nbins,
-         w_hist, qw_hist, w2, qw2, total, rho):
-    """One realization, one pass over the sites per layer.
+         w_hist, qw_hist, w2, qw2, total, rho, stop):
+    """One realization, one pass over the sites per layer; returns 0, or 1 if ``stop[0]`` was set
+    (by another thread: :func:`granstat.interrupt.run_interruptibly`) before the last layer, which
+    it reads at the start of each layer.
 
     The pass for layer ``t`` records the statistics of layer ``t`` at site
     ``s``, computes ``W`` of site ``s`` in layer ``t + 1`` from its parents
@@ -162,6 +167,8 @@ def _run(kind, nb, L, nsites, layers, p_layer, injection, key0, w_edges_max, qw_
         part_nbond[c] = nbond
     tot = float(nsites)
     for t in range(layers):
+        if stop[0] != 0:
+            return 1
         nbonds = 0
         for c in range(nchunks):
             nbonds += part_nbond[c]
@@ -311,10 +318,17 @@ class QModel:
         w2 = np.zeros((realizations, layers))
         qw2 = np.zeros((realizations, layers))
         total = np.zeros((realizations, layers))
+        stop = np.zeros(1, dtype=np.int64)
+        threads = numba.get_num_threads()  # the caller's: numba's setting is per thread
+
+        def realization(r: int, key0: np.uint64) -> int:
+            numba.set_num_threads(threads)
+            return _run(kind, nb, size, nsites, layers, p_layer, self.injection, key0, self.w_max, self.qw_max,
+                        self.nbins, w_hist, qw_hist, w2[r], qw2[r], total[r], rho, stop)
+
         for r in range(realizations):
             key0 = np.random.SeedSequence([int(seed), r]).generate_state(1, dtype=np.uint64)[0]
-            _run(kind, nb, size, nsites, layers, p_layer, self.injection, key0, self.w_max, self.qw_max,
-                 self.nbins, w_hist, qw_hist, w2[r], qw2[r], total[r], rho)
+            run_interruptibly(lambda: realization(r, key0), stop, name="granstat-qmodel")
             if progress is not None:
                 progress(r + 1, realizations)
         return QModelResult(self.lattice, self.injection, float(self.p), self.p_bottom, nsites,
