@@ -209,6 +209,7 @@ _STATUS_TEXT = {
     Status.STEP_CAP: "did not reach the static criterion within max_steps",
     Status.NAN: "blew up (NaN in the state)",
     Status.LEFT_BOX: "blew up (a particle left the box)",
+    Status.STOPPED: "was stopped (its state's stop flag set)",
 }
 
 

@@ -1567,12 +1567,13 @@ def run(g, nb, s, state, feed):
     advanced in place.  The kernel releases the GIL, so that it can run in a worker thread while
     the calling thread handles signals, and returns :attr:`Status.STOPPED` within
     :data:`STOP_EVERY` steps once that thread sets ``state["stop"]``
-    (:func:`granstat.engine.run_kernel`); reading the flag changes no bit.  The feed's release level is the top ``z + r`` of the grains at rest on
-    the deposit (released, touched, slower than a tenth of :data:`FALL_SPEED`: a grain that bounces
-    off the deposit and is struck in the air does not count), plus ``feed_height``; it only rises
-    (a level below the deposit's top does no harm: a carried grain that is struck is released),
-    and starts at ``feed_height`` above the floor.  A
-    Verlet-list overflow returns after the drift of a step with ``mid_step = 1`` and every other
+    (:func:`granstat.engine.run_kernel`); reading the flag changes no bit.
+
+    The feed's release level is the top ``z + r`` of the grains at rest on the deposit
+    (released, touched, slower than a tenth of :data:`FALL_SPEED`: a grain that bounces off the
+    deposit and is struck in the air does not count), plus ``feed_height``; it only rises (a level
+    below the deposit's top does no harm: a carried grain that is struck is released), and starts
+    at ``feed_height`` above the floor.  A Verlet-list overflow returns after the drift of a step with ``mid_step = 1`` and every other
     piece of state saved; called again with larger buffers ``nb``, the kernel rebuilds the list
     and finishes that step, so an overflow changes nothing (tested).
 
