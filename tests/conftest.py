@@ -1,10 +1,13 @@
 """Shared fixtures and helpers: small static packings from the engine, built once per
 session; a copy of the workflow and a snakemake runner for the workflow tests."""
 
+import _thread
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pytest
@@ -28,6 +31,26 @@ def run_snakemake(cwd: Path, *args: str, timeout: int = 900, env: dict | None = 
     full_env = {**os.environ, **(env or {})}
     return subprocess.run([str(SNAKEMAKE), *args], cwd=cwd, capture_output=True, text=True, timeout=timeout,
                           env=full_env)
+
+
+@pytest.fixture
+def ctrl_c_after():
+    """``arm(seconds)``: Ctrl-C, as a terminal sends it, that many seconds later (a timer thread
+    raises KeyboardInterrupt in the main thread).  SIGINT gets Python's default handler for the
+    test, whatever the suite started with: a background job starts with SIGINT ignored, and
+    then an interrupt of the main thread does nothing."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    timers = []
+
+    def arm(seconds: float) -> None:
+        timers.append(threading.Timer(seconds, _thread.interrupt_main))
+        timers[-1].start()
+
+    yield arm
+    for timer in timers:
+        timer.cancel()
+        timer.join()
+    signal.signal(signal.SIGINT, previous)
 
 
 @pytest.fixture(scope="session")

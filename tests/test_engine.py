@@ -299,13 +299,12 @@ def test_a_packing_resumed_across_neighbour_list_overflows_equals_an_uninterrupt
         np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
 
 
-def test_an_interrupt_stops_the_kernel_within_stop_every_steps_and_leaves_no_thread():
+def test_an_interrupt_stops_the_kernel_within_stop_every_steps_and_leaves_no_thread(ctrl_c_after):
     """Ctrl-C (here from a timer thread, as a signal handler raises it in the main thread) is
     handled while the kernel runs in its worker thread: the kernel sees ``stop`` at its next
     multiple of STOP_EVERY steps and returns long before its 10^8 steps (~a minute for 30
     grains), and the interrupt propagates.  Were the flag's read hoisted out of the loop, or the
     kernel to hold the GIL, the run would end at max_steps and this would fail."""
-    import _thread
     import threading
 
     from granstat import kernels
@@ -318,11 +317,9 @@ def test_an_interrupt_stops_the_kernel_within_stop_every_steps_and_leaves_no_thr
     run_kernel(g, kernels.verlet_buffers(params.n, 64 * params.n), settings._replace(max_steps=10),
                kernels.new_state(params.dt, 0.0), kernels.no_feed(params.n))  # loaded: the interrupt comes mid-run
     state = kernels.new_state(params.dt, 0.0)
-    timer = threading.Timer(1.0, _thread.interrupt_main)
-    timer.start()
+    ctrl_c_after(1.0)
     with pytest.raises(KeyboardInterrupt):
         run_kernel(g, kernels.verlet_buffers(params.n, 64 * params.n), settings, state, kernels.no_feed(params.n))
-    timer.join()
     steps = int(state[0]["steps"])
     assert 0 < steps < 10**8 and steps % kernels.STOP_EVERY == 0 and state[0]["stop"] == 1
     assert not [t for t in threading.enumerate() if t.name == "granstat-kernel"]

@@ -115,11 +115,10 @@ def test_a_realization_runs_on_the_callers_thread_count_in_its_worker(monkeypatc
     assert seen == [1, 1]
 
 
-def test_an_interrupt_stops_a_realization_at_the_next_layer():
+def test_an_interrupt_stops_a_realization_at_the_next_layer(ctrl_c_after):
     """Ctrl-C (from a timer thread, as a signal handler raises it in the main thread) while a
     realization of 2000 layers of 10^6 sites runs (~20 s) sets the stop flag, which the kernel
     reads at each layer: it returns with layers left unreached, and the interrupt propagates."""
-    import _thread
     import threading
 
     from granstat import qmodel
@@ -137,11 +136,9 @@ def test_an_interrupt_stops_a_realization_at_the_next_layer():
                            model.qw_max, nbins, hist[0], hist[1], w2, qw2, total, rho, stop)
 
     assert run_interruptibly(lambda: realization(3), stop) == 0  # loaded: the interrupt comes mid-run
-    timer = threading.Timer(1.0, _thread.interrupt_main)
-    timer.start()
+    ctrl_c_after(1.0)
     with pytest.raises(KeyboardInterrupt):
         run_interruptibly(lambda: realization(layers), stop)
-    timer.join()
     assert stop[0] == 1 and total[3] > 0 and total[-1] == 0
     assert not [t for t in threading.enumerate() if t.name == "granstat-kernel"]
 
