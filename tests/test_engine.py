@@ -326,6 +326,21 @@ def test_an_interrupt_stops_the_kernel_within_stop_every_steps_and_leaves_no_thr
     assert np.all(np.isfinite(g.x)) and np.all(np.isfinite(g.vz))  # a whole step's state
 
 
+def test_packings_made_in_threads_are_the_same_bits_as_made_in_turn(small_params):
+    """The kernel releases the GIL: packings can be made in parallel threads, each with its own
+    arrays, and nothing is shared between them that could change a bit."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    seeds = (5, 6, 7, 8)
+    in_turn = [make_packing(small_params, s) for s in seeds]
+    with ThreadPoolExecutor(2) as pool:
+        in_threads = list(pool.map(lambda s: make_packing(small_params, s), seeds))
+    for a, b in zip(in_turn, in_threads):
+        np.testing.assert_array_equal(a.position, b.position)
+        np.testing.assert_array_equal(a.contact_force, b.contact_force)
+        assert a.attrs["steps"] == b.attrs["steps"]
+
+
 def test_status_codes_are_named():
     from granstat.engine import Status
 
