@@ -398,8 +398,8 @@ def test_interrupted_pack_keeps_its_realizations_and_resumes_to_the_same_bytes(t
 
 def test_sigterm_stops_a_packing_mid_kernel(tmp_path):
     """Ten grains in a box 1000 d wide never all rest (a grain slides on the frictionless floor),
-    so this packing runs until its 2e9 steps, hours.  SIGTERM stops it within one poll of the
-    kernel's worker thread (granstat.engine.run_kernel), not when the packing is done: the
+    so this packing runs until its 2e9 steps, hours.  SIGTERM stops its kernel, running in a
+    worker thread (granstat.engine.run_kernel), within 256 steps, not when the packing is done: the
     command ends long before the hang guard's 60 s, says so in one line and exits 130."""
     granstat("pack", "--n", "10", "--width", "5", "--seeds", "0", "-o", tmp_path / "warm.h5", check_rc=0)
     # numba's cache is filled: the long run below is inside its kernel within seconds
