@@ -12,16 +12,25 @@ timed, with LAMMPS' yardstick of ``bench/engine.py`` run three times just before
 just after it, and prints the wall time also scaled to the reference machine of the performance
 targets (the yardstick at :data:`engine.LAMMPS_REFERENCE`) by the median of the six.
 
-Usage: python bench/workflow.py [--run] [RESULTS_DIR]   (default ``results``, where a run that
-has not happened yet is only reported; ``--run`` makes ``results``)
+``--baseline REV`` (with ``--run``) first makes the same run with the code of another revision
+(``REV``, e.g. the commit a performance target was set against), in a temporary git worktree with
+its own numba cache, and then this tree's: the one comparison this machine's drift leaves exact is
+between runs made the same hour, so it prints both wall times and their ratio.  Both trees'
+kernels are compiled before their clocks start, the yardstick runs before, between and after, and
+the worktree is removed at the end (kept, and named, if its run fails).
+
+Usage: python bench/workflow.py [--run [--baseline REV]] [RESULTS_DIR]   (default ``results``, where
+a run that has not happened yet is only reported; ``--run`` makes ``results``)
 """
 
 from __future__ import annotations
 
 import os
+import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -60,49 +69,100 @@ def summary(results: Path) -> None:
             print(f"    {group.split('/', 1)[1]:<12} {len(jobs[group]):4d} jobs {sum(jobs[group]):8.0f} s")
 
 
-def timed_run(results: Path) -> None:
-    """The paper-scale run into ``results`` (which must not exist), bracketed by the yardstick."""
+def _git(*args: str) -> str:
+    res = subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True)
+    if res.returncode:
+        why = (res.stderr.strip().splitlines() or ["not a revision of this repository"])[-1]
+        raise SystemExit(f"bench/workflow.py: git {' '.join(args)}: {why}")
+    return res.stdout.strip()
+
+
+def _paper_run(tree: Path, env: dict[str, str]) -> float:
+    """Wall seconds of ``snakemake --cores <all> all`` in ``tree`` (its kernels compiled first,
+    outside the clock); exits naming the tree if it fails."""
+    warm = "import granstat; getattr(granstat, 'warm_up', lambda: None)()"
+    if subprocess.call([sys.executable, "-c", warm], cwd=tree, env=env, stdout=subprocess.DEVNULL):
+        raise SystemExit(f"bench/workflow.py: {tree}: granstat does not import (or compile) there")
+    snakemake = Path(sys.executable).parent / "snakemake"
+    cores = str(os.cpu_count() or 1)
+    print(f"{tree}: snakemake --cores {cores} all (the paper config) ...", flush=True)
+    t0 = time.perf_counter()
+    rc = subprocess.call([str(snakemake), "--cores", cores, "all"], cwd=tree, env=env, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)
+    wall = time.perf_counter() - t0
+    if rc:
+        raise SystemExit(f"bench/workflow.py: snakemake failed in {tree} (exit status {rc}); its log is under "
+                         f"{tree / '.snakemake/log'}")
+    return wall
+
+
+def _minutes(wall: float) -> str:
+    m, s = divmod(round(wall), 60)
+    return f"{m} min {s:02d} s ({wall:.0f} s)"
+
+
+def timed_run(results: Path, baseline: str | None = None) -> None:
+    """The paper-scale run into ``results`` (which must not exist), bracketed by the yardstick;
+    with ``baseline``, that revision's run first, in a temporary worktree."""
     from engine import LAMMPS_REFERENCE, lammps_executable, yardstick
 
     if results.resolve() != (ROOT / "results").resolve():
         raise SystemExit("bench/workflow.py: --run makes the workflow's own results directory; give no RESULTS_DIR")
     if results.exists():
         raise SystemExit(f"bench/workflow.py: {results} exists: move it away first (a timed run starts from nothing)")
+    rev = _git("rev-parse", "--verify", "--quiet", f"{baseline}^{{commit}}") if baseline else None
     lmp = lammps_executable()
     if not lmp:
         print("LAMMPS not installed (apt-get install lammps): the run is not scaled", flush=True)
-    sticks = [yardstick(lmp) for _ in range(YARDSTICK_RUNS)] if lmp else []
-    snakemake = Path(sys.executable).parent / "snakemake"
-    cores = str(os.cpu_count() or 1)
-    print(f"snakemake --cores {cores} all (the paper config) ...", flush=True)
-    t0 = time.perf_counter()
-    rc = subprocess.call([str(snakemake), "--cores", cores, "all"], cwd=ROOT, stdout=subprocess.DEVNULL,
-                         stderr=subprocess.DEVNULL)
-    wall = time.perf_counter() - t0
-    if rc:
-        raise SystemExit(f"bench/workflow.py: snakemake failed (exit status {rc}); its log is under .snakemake/log")
-    sticks += [yardstick(lmp) for _ in range(YARDSTICK_RUNS)] if lmp else []
-    m, s = divmod(round(wall), 60)
-    line = f"wall time {m} min {s:02d} s ({wall:.0f} s) on {cores} cores"
-    if sticks:
-        y = statistics.median(sticks)
-        scaled = wall * y / LAMMPS_REFERENCE
-        line += (f"; the yardstick before and after: {', '.join(f'{v:.3g}' for v in sticks)} particle-steps/s "
-                 f"(median {y:.3g}); scaled to the reference machine ({LAMMPS_REFERENCE:.2g}): "
-                 f"{scaled / 60:.1f} min (from {wall * min(sticks) / LAMMPS_REFERENCE / 60:.1f} to "
-                 f"{wall * max(sticks) / LAMMPS_REFERENCE / 60:.1f} by the slowest and the fastest run)")
-    print(line, flush=True)
+
+    def sticks() -> list[float]:
+        return [yardstick(lmp) for _ in range(YARDSTICK_RUNS)] if lmp else []
+
+    def report(name: str, wall: float, around: list[float]) -> None:
+        line = f"{name}: wall time {_minutes(wall)} on {os.cpu_count() or 1} cores"
+        if around:
+            y = statistics.median(around)
+            line += (f"; the yardstick before and after: {', '.join(f'{v:.3g}' for v in around)} particle-steps/s "
+                     f"(median {y:.3g}); scaled to the reference machine ({LAMMPS_REFERENCE:.2g}): "
+                     f"{wall * y / LAMMPS_REFERENCE / 60:.1f} min (from {wall * min(around) / LAMMPS_REFERENCE / 60:.1f} "
+                     f"to {wall * max(around) / LAMMPS_REFERENCE / 60:.1f} by the slowest and the fastest run)")
+        print(line, flush=True)
+
+    first = sticks()
+    base_wall = None
+    if rev:
+        tree = Path(tempfile.mkdtemp(prefix="granstat-baseline-")) / rev[:12]
+        _git("worktree", "add", "--detach", str(tree), rev)
+        env = dict(os.environ, PYTHONPATH=str(tree / "src"), NUMBA_CACHE_DIR=str(tree / ".numba-cache"))
+        base_wall = _paper_run(tree, env)
+        middle = sticks()
+        report(f"baseline {rev[:12]}", base_wall, first + middle)
+        _git("worktree", "remove", "--force", str(tree))
+        shutil.rmtree(tree.parent, ignore_errors=True)
+        first = middle
+    wall = _paper_run(ROOT, dict(os.environ, PYTHONPATH=str(ROOT / "src")))  # this tree's granstat, installed or not
+    report("this tree" if rev else "paper run", wall, first + sticks())
+    if base_wall is not None:
+        print(f"this tree / baseline {rev[:12]}: {wall / base_wall:.3f} of the wall time, the same day", flush=True)
 
 
 def main() -> None:
     args = sys.argv[1:]
+    usage = "usage: [--run [--baseline REV]] [RESULTS_DIR]"
     run = "--run" in args
     args = [a for a in args if a != "--run"]
+    baseline = None
+    if "--baseline" in args:
+        at = args.index("--baseline")
+        if not run or at + 1 >= len(args) or args[at + 1].startswith("-"):
+            raise SystemExit(f"bench/workflow.py: --baseline needs --run and a revision ({usage})")
+        baseline = args.pop(at + 1)
+        args.pop(at)
     if len(args) > 1 or any(a.startswith("-") for a in args):
-        raise SystemExit(f"bench/workflow.py: bad arguments {sys.argv[1:]} (usage: [--run] [RESULTS_DIR])")
+        raise SystemExit(f"bench/workflow.py: bad arguments {sys.argv[1:]} ({usage})")
     results = Path(args[0]) if args else ROOT / "results"
     if run:
-        timed_run(results)
+        timed_run(results, baseline)
     if not (results / "benchmarks").is_dir():
         if args:
             raise SystemExit(f"bench/workflow.py: {results / 'benchmarks'}: no such directory")
