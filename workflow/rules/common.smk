@@ -160,6 +160,33 @@ _check_config(config)
 
 ENSEMBLES = list(config["ensembles"])
 
+
+# Job priorities: of the jobs ready to start, snakemake starts those of the highest priority first
+# (its scheduler maximises the summed priority of the jobs it starts together, then the cores they
+# use). Priorities change only the order of the jobs, never an output. Left equal, the order is
+# arbitrary, and on two cores a paper run left one core idle for ~2 minutes: the q-model (both
+# cores) waited for the last packing to end, and Table I's wall-force validation (~85 s on one core)
+# waited for the last packing of the amorphous ensemble, which came near the end. So:
+# * a job that analyses packings or q-model results starts as soon as its inputs are there;
+# * the q-model, which needs no packing, starts before any packing (at the start of a run, when
+#   both cores are free);
+# * the packings go ensemble by ensemble: the ensemble playing the paper's amorphous role first
+#   (whose analysis takes longest), then the crystalline one, then the rest in the config's order,
+#   so that one ensemble's analysis runs beside the next one's packings.
+def _packing_order():
+    first = [e for e in roles().values() if e in config["ensembles"] and ensemble_source(e) != "files"]
+    return list(dict.fromkeys(first + [e for e in ENSEMBLES if ensemble_source(e) != "files"]))
+
+
+PACKING_ORDER = _packing_order()
+ANALYSIS_PRIORITY = 2 * len(PACKING_ORDER) + 1  # above any two packings started together
+QMODEL_PRIORITY = ANALYSIS_PRIORITY
+
+
+def pack_priority(ensemble):
+    """From ``len(PACKING_ORDER)`` for the first ensemble to make down to 1 for the last."""
+    return len(PACKING_ORDER) - PACKING_ORDER.index(ensemble)
+
 from granstat.reproduction import FIG12_RUNS, QMODEL_RUNS  # the run names, defined once
 
 

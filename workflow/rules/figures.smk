@@ -41,6 +41,7 @@ for _rule, (_name, _inputs) in FIGURES.items():
         benchmark:
             f"results/benchmarks/figures/{_rule}.tsv",
         localrule: True
+        priority: ANALYSIS_PRIORITY
         conda:
             CONDA_ENV
         script:

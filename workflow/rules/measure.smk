@@ -12,6 +12,7 @@ rule measure:
         "results/logs/measure/{ensemble}/batch{batch}.log",
     benchmark:
         "results/benchmarks/measure/{ensemble}/batch{batch}.tsv",
+    priority: ANALYSIS_PRIORITY
     resources:
         runtime=10,
         mem_mb=1000,
@@ -30,6 +31,7 @@ rule aggregate:
         "results/logs/aggregate/{ensemble}.log",
     benchmark:
         "results/benchmarks/aggregate/{ensemble}.tsv",
+    priority: ANALYSIS_PRIORITY
     resources:
         runtime=10,
         mem_mb=2000,

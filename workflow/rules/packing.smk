@@ -15,6 +15,7 @@ rule pack:
     benchmark:
         "results/benchmarks/pack/{ensemble}/batch{batch}.tsv"
     threads: 1
+    priority: lambda w: pack_priority(w.ensemble)
     resources:
         runtime=lambda w: 10 + 2 * config["batch_size"],
         mem_mb=1000,

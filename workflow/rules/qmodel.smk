@@ -12,6 +12,7 @@ rule qmodel:
     benchmark:
         "results/benchmarks/qmodel/{run}.tsv",
     threads: 2
+    priority: QMODEL_PRIORITY
     resources:
         runtime=30,
         mem_mb=4000,

@@ -29,6 +29,7 @@ rule table1:
     benchmark:
         "results/benchmarks/tables/table1.tsv",
     localrule: True
+    priority: ANALYSIS_PRIORITY
     conda:
         CONDA_ENV
     script:
@@ -48,6 +49,7 @@ rule table2:
     benchmark:
         "results/benchmarks/tables/table2.tsv",
     localrule: True
+    priority: ANALYSIS_PRIORITY
     conda:
         CONDA_ENV
     script:
@@ -73,6 +75,7 @@ rule comparison:
     benchmark:
         "results/benchmarks/tables/comparison.tsv",
     localrule: True
+    priority: ANALYSIS_PRIORITY
     conda:
         CONDA_ENV
     script:
@@ -93,6 +96,7 @@ rule analysis_tables:
     benchmark:
         "results/benchmarks/tables/analysis_tables.tsv",
     localrule: True
+    priority: ANALYSIS_PRIORITY
     conda:
         CONDA_ENV
     script:
@@ -113,6 +117,7 @@ rule depth_profiles:
     benchmark:
         "results/benchmarks/tables/depth_profiles.tsv",
     localrule: True
+    priority: ANALYSIS_PRIORITY
     conda:
         CONDA_ENV
     script:
@@ -139,6 +144,7 @@ rule sensitivity:
     benchmark:
         "results/benchmarks/tables/sensitivity.tsv",
     localrule: True
+    priority: ANALYSIS_PRIORITY
     conda:
         CONDA_ENV
     script:
@@ -169,6 +175,7 @@ if "hard_particles" in config:
         benchmark:
             "results/benchmarks/tables/hard_particles.tsv",
         localrule: True
+        priority: ANALYSIS_PRIORITY
         conda:
             CONDA_ENV
         script:
@@ -201,6 +208,7 @@ if "crosscheck" in config:
         benchmark:
             "results/benchmarks/tables/crosscheck.tsv",
         localrule: True
+        priority: ANALYSIS_PRIORITY
         conda:
             CONDA_ENV
         script:
