@@ -108,9 +108,9 @@ def timed_run(results: Path, baseline: str | None = None) -> None:
 
     if results.resolve() != (ROOT / "results").resolve():
         raise SystemExit("bench/workflow.py: --run makes the workflow's own results directory; give no RESULTS_DIR")
+    rev = _git("rev-parse", "--verify", "--quiet", f"{baseline}^{{commit}}") if baseline else None
     if results.exists():
         raise SystemExit(f"bench/workflow.py: {results} exists: move it away first (a timed run starts from nothing)")
-    rev = _git("rev-parse", "--verify", "--quiet", f"{baseline}^{{commit}}") if baseline else None
     lmp = lammps_executable()
     if not lmp:
         print("LAMMPS not installed (apt-get install lammps): the run is not scaled", flush=True)

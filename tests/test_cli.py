@@ -303,7 +303,10 @@ def test_a_parameter_override_is_typed_or_named_in_one_line(item, parsed):
     ("engine.py", ["gas_spacing=0.5"], "'gas_spacing': must be >= 1"),
     ("compare_protocols.py", ["fire", "fire:adaptive_dt=maybe"], "adaptive_dt is a boolean"),
     ("compare_protocols.py", ["fire", "fire:gas_spacing=0.5"], "'gas_spacing': must be >= 1"),
-    ("compare_protocols.py", ["fire", "frob"], "unknown protocol 'frob'")])
+    ("compare_protocols.py", ["fire", "frob"], "unknown protocol 'frob'"),
+    ("workflow.py", ["--baseline", "HEAD"], "--baseline needs --run and a revision"),
+    ("workflow.py", ["--run", "--baseline"], "--baseline needs --run and a revision"),
+    ("workflow.py", ["--run", "--baseline", "no-such-revision"], "no-such-revision^{commit}: not a revision")])
 def test_the_benchmarks_check_every_argument_before_any_work(script, args, message):
     """A bad argument anywhere on the line: one line naming it, exit 1, no packing made."""
     from pathlib import Path

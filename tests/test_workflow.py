@@ -50,6 +50,37 @@ def test_bench_workflow_sums_a_benchmark_of_every_job(ci_run):
     assert {"pack", "measure", "aggregate", "qmodel", "figures", "tables"} <= listed
 
 
+def _job_starts(run_dir):
+    """(rule, ensemble or None) of every job of the first snakemake run in ``run_dir``, in the
+    order snakemake started them (its log)."""
+    import re
+
+    log = sorted((run_dir / ".snakemake/log").glob("*.snakemake.log"))[0]
+    starts = []
+    for line in log.read_text().splitlines():
+        m = re.match(r"^(?:local)?rule (\w+):$", line)
+        if m:
+            starts.append([m.group(1), None])
+        m = re.match(r"^\s+output: results/(?:packings|measure)/(\w+)/", line)
+        if m and starts:
+            starts[-1][1] = m.group(1)
+    return starts
+
+
+def test_jobs_start_in_the_order_that_keeps_both_cores_busy(ci_run):
+    """The q-model (both cores, no packings needed) before any packing, and the packings ensemble by
+    ensemble, the paper's amorphous role first (workflow/rules/common.smk, Job priorities); each
+    batch's measurement as soon as it can.  With equal priorities the order is arbitrary."""
+    starts = _job_starts(ci_run)
+    rules = [r for r, _ in starts]
+    packs = [e for r, e in starts if r == "pack"]
+    assert rules.count("qmodel") == 5 and packs, rules
+    assert max(i for i, r in enumerate(rules) if r == "qmodel") < rules.index("pack"), rules
+    assert packs == sorted(packs, key=["amorphous", "crystalline"].index), packs
+    # the first batch packed is measured before the last packing starts
+    assert rules.index("measure") < max(i for i, r in enumerate(rules) if r == "pack"), rules
+
+
 def test_comparison_table_is_complete_and_finite(ci_run):
     df = pd.read_csv(ci_run / "results/tables/paper_comparison.csv")
     paper = yaml.safe_load(open(ROOT / "config/paper_values.yaml"))["values"]

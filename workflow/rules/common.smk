@@ -180,7 +180,9 @@ def _packing_order():
 
 PACKING_ORDER = _packing_order()
 ANALYSIS_PRIORITY = 2 * len(PACKING_ORDER) + 1  # above any two packings started together
-QMODEL_PRIORITY = ANALYSIS_PRIORITY
+# above any two one-core jobs started together: at its priority only, a figure and a packing that
+# became ready with it outscored it, and the last q-model run then waited for the packings to end
+QMODEL_PRIORITY = 2 * ANALYSIS_PRIORITY + 1
 
 
 def pack_priority(ensemble):
