@@ -173,12 +173,7 @@ ENSEMBLES = list(config["ensembles"])
 # * the packings go ensemble by ensemble: the ensemble playing the paper's amorphous role first
 #   (whose analysis takes longest), then the crystalline one, then the rest in the config's order,
 #   so that one ensemble's analysis runs beside the next one's packings.
-def _packing_order():
-    first = [e for e in roles().values() if e in config["ensembles"] and ensemble_source(e) != "files"]
-    return list(dict.fromkeys(first + [e for e in ENSEMBLES if ensemble_source(e) != "files"]))
-
-
-PACKING_ORDER = _packing_order()
+PACKING_ORDER = [e for e in dict.fromkeys([*roles().values(), *ENSEMBLES]) if ensemble_source(e) != "files"]
 ANALYSIS_PRIORITY = 2 * len(PACKING_ORDER) + 1  # above any two packings started together
 # above any two one-core jobs started together: at its priority only, a figure and a packing that
 # became ready with it outscored it, and the last q-model run then waited for the packings to end
