@@ -49,8 +49,8 @@ analysis:
 
 qmodel:
   fig10: {lattice: 2d3, p: 0.3, p_bottom: 0.9, injection: false, layers: 60, size: 20000, realizations: 1}
-  fig12: {lattice: 3d, layers: 100, size: 160, realizations: 4}
-  fig12_2d: {lattice: 2d, layers: 100, size: 20000, realizations: 4}
+  fig12: {lattice: 3d, layers: 100, size: 160, realizations: 4, histogram_every: 10}
+  fig12_2d: {lattice: 2d, layers: 100, size: 20000, realizations: 4, histogram_every: 10}
   seed: 12
 
 figures:

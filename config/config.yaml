@@ -78,11 +78,13 @@ qmodel:
     layers: 1000
     size: 512
     realizations: 8
+    histogram_every: 10      # Fig. 12 reads the moments, recorded at every depth
   fig12_2d:                  # the 2D analogue (1/sqrt(t) relaxation)
     lattice: 2d
     layers: 1000
     size: 200000
     realizations: 8
+    histogram_every: 10
   seed: 12
 
 figures:

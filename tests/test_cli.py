@@ -99,6 +99,7 @@ BAD_INPUTS = [
     ("qmodel", ["--layers", "1", "-o", "{out}/q.h5"], "--layers"),
     ("qmodel", ["--p", "1.5", "-o", "{out}/q.h5"], "--p"),
     ("qmodel", ["--seed", "-1", "-o", "{out}/q.h5"], "--seed"),
+    ("qmodel", ["--histogram-every", "0", "-o", "{out}/q.h5"], "--histogram-every"),
     ("qmodel", ["--lattice", "4d", "-o", "{out}/q.h5"], "--lattice"),
     ("qmodel", ["--lattice", "2d", "--p", "0.3", "-o", "{out}/q.h5"], "three bonds"),
     ("qmodel", ["--size", "1000000", "-o", "{out}/q.h5"], "GiB, more than this machine's"),  # 6e4 GiB
@@ -343,11 +344,13 @@ def test_qmodel_files_carry_every_parameter(tmp_path):
     granstat("qmodel", "--lattice", "2d3", "--p", "0.3", "--layers", "20", "--size", "64", "--realizations", "2",
              "--seed", "11", "-o", tmp_path / "q.h5", check_rc=0)
     granstat("qmodel", "--lattice", "2d3", "--p", "0.3", "--layers", "20", "--size", "64", "--realizations", "2",
-             "--seed", "11", "-o", tmp_path / "q.csv", check_rc=0)
+             "--seed", "11", "--histogram-every", "4", "-o", tmp_path / "q.csv", check_rc=0)
     q = read_qmodel(tmp_path / "q.h5").parameters()
     assert q["seed"] == 11 and q["layers"] == 20 and q["realizations"] == 2 and q["size"] == 64 and q["p"] == 0.3
+    assert q["histogram_every"] == 1
     head = [line for line in (tmp_path / "q.csv").read_text().splitlines() if line.startswith("#")]
     assert "# seed = 11" in head and "# layers = 20" in head and "# lattice = \"2d3\"" in head
+    assert "# histogram_every = 4" in head
 
 
 def test_pack_skip_failed_reports_and_goes_on(tmp_path):

@@ -133,7 +133,7 @@ def test_an_interrupt_stops_a_realization_at_the_next_layer(ctrl_c_after):
 
     def realization(n_layers):
         return qmodel._run(0, 2, nsites, nsites, n_layers, np.zeros(layers), True, np.uint64(3), model.w_max,
-                           model.qw_max, nbins, hist[0], hist[1], w2, qw2, total, rho, stop)
+                           model.qw_max, nbins, np.arange(layers), hist[0], hist[1], w2, qw2, total, rho, stop)
 
     assert run_interruptibly(lambda: realization(3), stop) == 0  # loaded: the interrupt comes mid-run
     ctrl_c_after(1.0)
@@ -160,7 +160,55 @@ def test_top_down_relaxation_without_injection_follows_eq_pwrelax():
     assert _relaxation_exponent(r3, 5, 60, 4 / 3) == pytest.approx(1.0, abs=0.2)
 
 
+def test_histograms_at_every_nth_depth_are_the_full_runs_rows_and_the_moments_are_unchanged(tmp_path):
+    """``histogram_every = 7`` records P(w) and P(qw) at depths 0, 7, ..., 28 and the last, 29: the
+    same counts as the run that histograms every depth, and the same bits of every moment, total
+    and rho; a depth not histogrammed is refused by name, and the depths survive the file."""
+    from granstat.io import read_qmodel, write_qmodel
+
+    model = dict(lattice="3d", p=0.3, injection=True)
+    full = QModel(**model).run(30, 40, seed=8, realizations=2)
+    sparse = QModel(**model, histogram_every=7).run(30, 40, seed=8, realizations=2)
+    depths = [0, 7, 14, 21, 28, 29]
+    np.testing.assert_array_equal(sparse.histogram_depths, depths)
+    np.testing.assert_array_equal(sparse.w_hist, full.w_hist[depths])
+    np.testing.assert_array_equal(sparse.qw_hist, full.qw_hist[depths])
+    assert sparse.w_hist.sum(axis=1).tolist() == [2 * 40 * 40] * len(depths)
+    for name in ("w2", "qw2", "total", "rho_counts"):
+        np.testing.assert_array_equal(getattr(sparse, name), getattr(full, name))
+    np.testing.assert_array_equal(sparse.p_w(14), full.p_w(14))
+    np.testing.assert_array_equal(sparse.p_qw(-1), full.p_qw(29))
+    for layer in (3, 30, -31):
+        with pytest.raises(ValueError, match=f"depth {layer} was not histogrammed"):
+            sparse.p_w(layer)
+    assert sparse.parameters()["histogram_every"] == 7 and full.parameters()["histogram_every"] == 1
+    write_qmodel(tmp_path / "q.h5", sparse)
+    back = read_qmodel(tmp_path / "q.h5")
+    np.testing.assert_array_equal(back.histogram_depths, depths)
+    np.testing.assert_array_equal(back.p_w(21), sparse.p_w(21))
+
+
+def test_a_version_1_qmodel_file_has_a_histogram_row_per_depth(tmp_path):
+    """Files written before the histograms could skip depths (format_version 1, no
+    ``histogram_depths``) are read with one row per depth."""
+    import h5py
+
+    from granstat.io import read_qmodel, write_qmodel
+
+    res = QModel(lattice="2d").run(12, 64, seed=2)
+    write_qmodel(tmp_path / "q.h5", res)
+    with h5py.File(tmp_path / "q.h5", "a") as f:
+        del f["histogram_depths"]
+        f.attrs["format_version"] = 1
+    back = read_qmodel(tmp_path / "q.h5")
+    np.testing.assert_array_equal(back.histogram_depths, np.arange(12))
+    np.testing.assert_array_equal(back.p_w(5), res.p_w(5))
+
+
 def test_bad_model_parameters():
+    for every in (0, 2.5, True):
+        with pytest.raises(ValueError, match="histogram_every"):
+            QModel(histogram_every=every)
     with pytest.raises(ValueError, match="lattice"):
         QModel(lattice="hex")
     with pytest.raises(ValueError, match="p must be"):

@@ -303,7 +303,8 @@ def _cmd_qmodel(args: argparse.Namespace) -> int:
     from .qmodel import QModel
 
     try:
-        model = QModel(lattice=args.lattice, p=args.p, p_bottom=args.p_bottom, injection=args.injection)
+        model = QModel(lattice=args.lattice, p=args.p, p_bottom=args.p_bottom, injection=args.injection,
+                       histogram_every=args.histogram_every)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     need, memory = model.memory_bytes(args.layers, args.size, args.realizations), _physical_memory()
@@ -586,6 +587,9 @@ def _qmodel_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--size", type=int_at_least(MIN_SIZE), default=256,
                    help="linear size of a layer (size sites in 2D, size^2 in 3D)")
     p.add_argument("--realizations", type=int_at_least(1), default=1)
+    p.add_argument("--histogram-every", type=int_at_least(1), default=1,
+                   help="histogram P(w) and P(qw) at every this many depths and at the last layer "
+                        "(the moments at every depth; 10 takes ~0.73 of the time of 1)")
     p.add_argument("--seed", type=int_at_least(0), default=0)
     p.add_argument("--force", **_FORCE)
     p.add_argument("-o", "--output", required=True, help="results file, .h5 or .csv")

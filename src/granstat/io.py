@@ -361,10 +361,11 @@ def partial_realizations(path: str | os.PathLike) -> list[str]:
 
 
 # ----------------------------------------------------------------------------
-# q-model results (``granstat.qmodel`` format_version 1)
+# q-model results (``granstat.qmodel`` format_version 2; version 1, without
+# ``histogram_depths``, has a histogram row per depth and is read too)
 # ----------------------------------------------------------------------------
 
-_QMODEL_ARRAYS = ("w_edges", "qw_edges", "w_hist", "qw_hist", "w2", "qw2", "total", "rho_counts")
+_QMODEL_ARRAYS = ("w_edges", "qw_edges", "w_hist", "qw_hist", "w2", "qw2", "total", "rho_counts", "histogram_depths")
 
 
 def write_qmodel(path: str | os.PathLike, result) -> None:
@@ -394,7 +395,7 @@ def write_qmodel(path: str | os.PathLike, result) -> None:
     with atomic_output(path) as tmp:
         with h5py.File(tmp, "w") as f:
             f.attrs["format"] = "granstat.qmodel"
-            f.attrs["format_version"] = 1
+            f.attrs["format_version"] = 2
             f.attrs["granstat_version"] = version()
             f.attrs["environment"] = json.dumps(environment(), sort_keys=True)
             f.attrs["model"] = json.dumps(params, sort_keys=True)
@@ -406,8 +407,11 @@ def read_qmodel(path: str | os.PathLike):
     """Read a q-model HDF5 file written by :func:`write_qmodel`."""
     from .qmodel_result import QModelResult
 
-    with open_checked(path, "granstat.qmodel") as f:
+    with open_checked(path, "granstat.qmodel", (1, 2)) as f:
         m = json.loads(f.attrs["model"])
-        arrays = {k: f[k][()] for k in _QMODEL_ARRAYS}
-    return QModelResult(m["lattice"], m["injection"], m["p"], m["p_bottom"], m["sites"], **arrays,
-                        size=m.get("size"), seed=m.get("seed"))
+        arrays = {k: f[k][()] for k in _QMODEL_ARRAYS if k in f}  # version 1: no histogram_depths
+    try:
+        return QModelResult(m["lattice"], m["injection"], m["p"], m["p_bottom"], m["sites"], **arrays,
+                            size=m.get("size"), seed=m.get("seed"))
+    except (TypeError, ValueError) as exc:
+        raise FormatError(f"{path}: not a readable granstat.qmodel file ({exc})") from None

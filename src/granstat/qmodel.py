@@ -28,7 +28,8 @@ the start of each layer, so that Ctrl-C or SIGTERM stop a large run within one l
 
 Recorded per layer ``t`` (over all sites of all realizations): histograms of
 ``w = W / <W>_t`` and of the bond quantity ``q w`` rescaled to unit mean
-(Sec. VI-A: ``P(qw) = exp(-qw)``), the moments ``<w^2>`` and ``<(q w)^2>``
+(Sec. VI-A: ``P(qw) = exp(-qw)``; at every layer, or at every ``histogram_every``-th and the
+last, which spares a third of the time when only the moments are wanted), the moments ``<w^2>`` and ``<(q w)^2>``
 (w rescaled, q raw, the quantity of Sec. VII-B), the layer total of ``W``
 (conservation), and the fractions ``rho_{n_c}`` of sites with ``n_c``
 incoming bonds.
@@ -127,7 +128,7 @@ def _parents(kind, L, nsites, s, b):
 
 @numba.njit(parallel=True, cache=True)
 def _run(kind, nb, L, nsites, layers, p_layer, injection, key0, w_edges_max, qw_edges_max, nbins,
-         w_hist, qw_hist, w2, qw2, total, rho, stop):
+         hist_row, w_hist, qw_hist, w2, qw2, total, rho, stop):
     """One realization, one pass over the sites per layer; returns 0, or 1 if ``stop[0]`` was set
     (by another thread: :func:`granstat.interrupt.run_interruptibly`) before the last layer, which
     it reads at the start of each layer.
@@ -137,7 +138,11 @@ def _run(kind, nb, L, nsites, layers, p_layer, injection, key0, w_edges_max, qw_
     (Eq. qmodeldef) and draws the q's of site ``s`` in layer ``t + 1``; the
     normalisations it needs (<W>_t and the number of bonds of layer t) come
     from the previous pass.  Partial sums are kept per chunk of sites and
-    reduced in chunk order, so the result does not depend on the threads."""
+    reduced in chunk order, so the result does not depend on the threads.
+
+    The histograms of layer ``t`` go to row ``hist_row[t]`` of ``w_hist`` and ``qw_hist``;
+    layers with ``hist_row[t] < 0`` are not histogrammed (their moments still are).  The
+    histograms' binning and scattered increments are about a third of a pass's time."""
     W = np.ones(nsites)
     Wn = np.empty(nsites)
     q = np.empty((nsites, nb))
@@ -179,6 +184,8 @@ def _run(kind, nb, L, nsites, layers, p_layer, injection, key0, w_edges_max, qw_
         last = t == layers - 1
         keyn = _mix(key0 + _U64(t + 2) * _U64(0xA24BAED4963EE407))
         pn = p_layer[t + 1] if not last else 0.0
+        row = hist_row[t]
+        record = row >= 0
         for c in numba.prange(nchunks):
             s0 = c * _CHUNK
             s1 = min(s0 + _CHUNK, nsites)
@@ -186,9 +193,10 @@ def _run(kind, nb, L, nsites, layers, p_layer, injection, key0, w_edges_max, qw_
             b2 = 0.0
             acc = 0.0
             nbond = 0
-            for b in range(nbins + 1):
-                part_wh[c, b] = 0
-                part_qh[c, b] = 0
+            if record:
+                for b in range(nbins + 1):
+                    part_wh[c, b] = 0
+                    part_qh[c, b] = 0
             for k in range(nb + 1):
                 part_rho[c, k] = 0
             b = s0 % L
@@ -196,15 +204,16 @@ def _run(kind, nb, L, nsites, layers, p_layer, injection, key0, w_edges_max, qw_
                 # statistics of layer t
                 w = W[s] * inv_mean
                 a2 += w * w
-                ib = int(w * wscale)
-                part_wh[c, min(ib, nbins)] += 1
+                if record:
+                    part_wh[c, min(int(w * wscale), nbins)] += 1
                 for k in range(nb):  # cut bonds (q < 0) go to the discarded bin, branch-free
                     qq = q[s, k]
                     qw = qq * w
                     kept = qq >= 0.0
                     b2 += (1.0 * kept) * (qw * qw)
-                    ib = min(int(qw * inv_mean_qw * qscale), nbins)
-                    part_qh[c, kept * ib + (1 - kept) * (nbins + 1)] += 1
+                    if record:
+                        ib = min(int(qw * inv_mean_qw * qscale), nbins)
+                        part_qh[c, kept * ib + (1 - kept) * (nbins + 1)] += 1
                 if not last:
                     # W of layer t + 1 from the parents, counting incoming bonds n_c
                     p0, p1, p2 = _parents(kind, L, nsites, s, b)
@@ -242,9 +251,10 @@ def _run(kind, nb, L, nsites, layers, p_layer, injection, key0, w_edges_max, qw_
         for c in range(nchunks):
             a2 += part_w2[c]
             b2 += part_qw2[c]
-            for b in range(nbins + 1):
-                w_hist[t, b] += part_wh[c, b]
-                qw_hist[t, b] += part_qh[c, b]
+            if record:
+                for b in range(nbins + 1):
+                    w_hist[row, b] += part_wh[c, b]
+                    qw_hist[row, b] += part_qh[c, b]
         w2[t] = a2 / nsites
         qw2[t] = b2 / nbonds
         total[t] = tot
@@ -271,8 +281,14 @@ class QModel:
     nbins: int = 120
     w_max: float = 6.0
     qw_max: float = 12.0
+    histogram_every: int = 1
+    """P(w) and P(qw) are histogrammed at every ``histogram_every``-th depth and at the last
+    layer (:meth:`histogram_depths`); the moments, totals and rho's at every depth."""
 
     def __post_init__(self) -> None:
+        if isinstance(self.histogram_every, bool) or not isinstance(self.histogram_every, (int, np.integer)) \
+                or self.histogram_every < 1:
+            raise ValueError(f"q-model histogram_every must be an integer >= 1, got {self.histogram_every!r}")
         if self.lattice not in LATTICES:
             raise ValueError(f"unknown q-model lattice {self.lattice!r}; choose one of {sorted(LATTICES)}")
         for key in ("p", "p_bottom"):
@@ -285,12 +301,18 @@ class QModel:
     def sites_per_layer(self, size: int) -> int:
         return size ** LATTICES[self.lattice][1]
 
+    def histogram_depths(self, layers: int) -> np.ndarray:
+        """The depths ``t`` whose P(w) and P(qw) are recorded: 0, ``histogram_every``, ... and
+        the last layer, ``layers - 1``."""
+        return np.union1d(np.arange(0, layers, self.histogram_every), [layers - 1]).astype(np.int64)
+
     def memory_bytes(self, layers: int, size: int, realizations: int = 1) -> int:
         """Bytes of the arrays :meth:`run` holds at once: the weights and the q's of two layers
         (8 bytes a site each, and a q per bond) and the per-layer records."""
         nb, _ = LATTICES[self.lattice]
         two_layers = 2 * self.sites_per_layer(size) * (1 + nb) * 8
-        records = layers * (2 * (self.nbins + 1) + nb + 1) * 8 + 3 * realizations * layers * 8
+        rows = len(self.histogram_depths(layers))
+        records = (2 * rows * (self.nbins + 1) + layers * (nb + 1)) * 8 + 3 * realizations * layers * 8
         return two_layers + records
 
     def run(self, layers: int, size: int, seed: int, realizations: int = 1,
@@ -312,8 +334,11 @@ class QModel:
         p_layer = np.full(layers, float(self.p))
         if self.p_bottom is not None:
             p_layer[layers - 2] = self.p_bottom
-        w_hist = np.zeros((layers, self.nbins + 1), dtype=np.int64)
-        qw_hist = np.zeros((layers, self.nbins + 1), dtype=np.int64)
+        depths = self.histogram_depths(layers)
+        hist_row = np.full(layers, -1, dtype=np.int64)
+        hist_row[depths] = np.arange(len(depths))
+        w_hist = np.zeros((len(depths), self.nbins + 1), dtype=np.int64)
+        qw_hist = np.zeros((len(depths), self.nbins + 1), dtype=np.int64)
         rho = np.zeros((layers, nb + 1), dtype=np.int64)
         w2 = np.zeros((realizations, layers))
         qw2 = np.zeros((realizations, layers))
@@ -324,7 +349,7 @@ class QModel:
         def realization(r: int, key0: np.uint64) -> int:
             numba.set_num_threads(threads)
             return _run(kind, nb, size, nsites, layers, p_layer, self.injection, key0, self.w_max, self.qw_max,
-                        self.nbins, w_hist, qw_hist, w2[r], qw2[r], total[r], rho, stop)
+                        self.nbins, hist_row, w_hist, qw_hist, w2[r], qw2[r], total[r], rho, stop)
 
         for r in range(realizations):
             key0 = np.random.SeedSequence([int(seed), r]).generate_state(1, dtype=np.uint64)[0]
@@ -333,4 +358,5 @@ class QModel:
                 progress(r + 1, realizations)
         return QModelResult(self.lattice, self.injection, float(self.p), self.p_bottom, nsites,
                             np.linspace(0, self.w_max, self.nbins + 1), np.linspace(0, self.qw_max, self.nbins + 1),
-                            w_hist, qw_hist, w2, qw2, total, rho, size=int(size), seed=int(seed))
+                            w_hist, qw_hist, w2, qw2, total, rho, size=int(size), seed=int(seed),
+                            histogram_depths=depths)

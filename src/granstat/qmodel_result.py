@@ -19,7 +19,8 @@ class QModelResult:
     """Per-layer results of one or more q-model realizations (read-only arrays).
 
     ``w2[r, t]`` and ``qw2[r, t]`` are per realization ``r``; histograms and
-    ``rho`` counts are summed over realizations.
+    ``rho`` counts are summed over realizations.  Row ``i`` of ``w_hist`` and ``qw_hist``
+    is depth ``histogram_depths[i]`` (every depth unless the run histogrammed fewer).
     """
 
     lattice: str
@@ -38,6 +39,15 @@ class QModelResult:
     size: int | None = None
     """Linear size of a layer (``sites = size`` in 2D, ``size**2`` in 3D)."""
     seed: int | None = None
+    histogram_depths: np.ndarray | None = None
+    """The depths of the histograms' rows, increasing; ``None``: one row per depth."""
+
+    def __post_init__(self) -> None:
+        if self.histogram_depths is None:
+            object.__setattr__(self, "histogram_depths", np.arange(self.w2.shape[1]))
+        if len(self.histogram_depths) != len(self.w_hist) or len(self.w_hist) != len(self.qw_hist):
+            raise ValueError(f"q-model result: {len(self.w_hist)} and {len(self.qw_hist)} histogram rows "
+                             f"for {len(self.histogram_depths)} histogram depths")
 
     @property
     def layers(self) -> int:
@@ -47,7 +57,15 @@ class QModelResult:
         """Every parameter of the run that produced this result (seed included)."""
         return {"lattice": self.lattice, "injection": bool(self.injection), "p": self.p,
                 "p_bottom": self.p_bottom, "sites": self.sites, "size": self.size, "seed": self.seed,
-                "layers": self.layers, "realizations": self.realizations}
+                "layers": self.layers, "realizations": self.realizations,
+                "histogram_every": self.histogram_every}
+
+    @property
+    def histogram_every(self) -> int:
+        """The spacing of the histogrammed depths (1: every depth), as ``QModel.histogram_every``:
+        the depths are its multiples and the last layer."""
+        d = self.histogram_depths
+        return int(d[1] - d[0]) if len(d) > 1 else 1
 
     @property
     def depth(self) -> np.ndarray:
@@ -62,13 +80,23 @@ class QModelResult:
         total = hist.sum(axis=-1, keepdims=True)  # overflow bin included in the norm
         return hist[..., :-1] / np.maximum(total, 1) / np.diff(edges)
 
+    def histogram_row(self, layer: int) -> int:
+        """The row of ``w_hist`` and ``qw_hist`` that holds depth ``layer`` (negative: from
+        the bottom); ValueError if that depth was not histogrammed."""
+        t = int(layer) + (self.layers if layer < 0 else 0)
+        i = int(np.searchsorted(self.histogram_depths, t))
+        if not 0 <= t < self.layers or i == len(self.histogram_depths) or self.histogram_depths[i] != t:
+            raise ValueError(f"depth {layer} was not histogrammed (the run histogrammed every "
+                             f"{self.histogram_every}th of {self.layers} depths and the last)")
+        return i
+
     def p_w(self, layer: int) -> np.ndarray:
         """P(w) in ``layer`` (density on ``w_edges``)."""
-        return self._density(self.w_hist[layer], self.w_edges)
+        return self._density(self.w_hist[self.histogram_row(layer)], self.w_edges)
 
     def p_qw(self, layer: int) -> np.ndarray:
         """P(qw/<qw>) for the bonds leaving ``layer``."""
-        return self._density(self.qw_hist[layer], self.qw_edges)
+        return self._density(self.qw_hist[self.histogram_row(layer)], self.qw_edges)
 
     def rho(self, layer: int) -> np.ndarray:
         """Fractions rho_{n_c} (n_c = 0..bonds) in ``layer`` (>= 1)."""

@@ -148,3 +148,4 @@ $defs:
       layers: {type: integer, minimum: 2, description: "number of layers (depth t)"}
       size: {type: integer, minimum: 3, description: "linear size of a layer: size sites in 2D, size^2 in 3D"}
       realizations: {type: integer, minimum: 1, description: independent columns}
+      histogram_every: {type: integer, minimum: 1, description: "P(w) and P(qw) at every this many depths and at the last (optional; default 1); the moments at every depth"}
