@@ -180,6 +180,20 @@ def test_usage_errors_exit_2_and_failures_exit_1(files, tmp_path):
     assert "Traceback" in res.stderr  # --debug shows it
 
 
+def test_a_reader_that_stops_early_ends_the_command_quietly(files):
+    """``granstat ... | head``: when the standard output's reader has gone, the command stops
+    without a traceback or a message and exits with 141, as a Unix tool stopped by SIGPIPE."""
+    read_end, write_end = os.pipe()
+    os.close(read_end)  # the reader is gone before the command writes its first line
+    try:
+        res = subprocess.run([sys.executable, "-m", "granstat.cli", "wall-forces", str(files / "two_columns.csv"),
+                              "--column", "force"], stdout=write_end, stderr=subprocess.PIPE, text=True, timeout=300)
+    finally:
+        os.close(write_end)
+    assert res.returncode == 141, res.stderr
+    assert "Traceback" not in res.stderr and "pipe" not in res.stderr.lower(), res.stderr
+
+
 def test_memory_that_cannot_be_had_is_one_line(tmp_path, monkeypatch, capsys):
     """A run that runs out of memory (numpy's and numba's MemoryError) says so in one line and
     exits 1, leaving no output behind."""

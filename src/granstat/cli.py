@@ -8,7 +8,9 @@ A thin layer over the library.  Every command follows one error path:
 * a failure prints one line, ``granstat <command>: <what> : <problem>``, on
   stderr and exits with 2 for bad usage, 1 for a failure during the work and
   130 when interrupted (Ctrl-C or SIGTERM), saying what was kept; never a
-  traceback, unless ``--debug`` is given.
+  traceback, unless ``--debug`` is given;
+* when the reader of the standard output goes away (``granstat compare-runs A B | head``), the
+  command stops without a word and exits with 141, as a Unix tool stopped by SIGPIPE does.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from pathlib import Path
 
 from . import __version__
 
-EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 1, 2, 130
+EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE = 1, 2, 130, 141
 
 
 class CommandError(Exception):
@@ -760,6 +762,16 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
         prog = f"granstat {args.command}"
         return int(args.func(args))
+    except BrokenPipeError:
+        if debug:
+            raise
+        # nothing more can reach the reader; point stdout at /dev/null so that the interpreter's
+        # last flush at exit does not fail again
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):  # stdout is not a file descriptor (an embedding caller's)
+            pass
+        return EXIT_BROKEN_PIPE
     except UsageError as exc:
         if debug:
             raise
