@@ -186,8 +186,8 @@ def test_a_reader_that_stops_early_ends_the_command_quietly(files):
     read_end, write_end = os.pipe()
     os.close(read_end)  # the reader is gone before the command writes its first line
     try:
-        res = subprocess.run([sys.executable, "-m", "granstat.cli", "wall-forces", str(files / "two_columns.csv"),
-                              "--column", "force"], stdout=write_end, stderr=subprocess.PIPE, text=True, timeout=300)
+        res = subprocess.run([sys.executable, "-m", "granstat.cli", "inspect", str(files / "good.h5")],
+                             stdout=write_end, stderr=subprocess.PIPE, text=True, timeout=300)
     finally:
         os.close(write_end)
     assert res.returncode == 141, res.stderr
