@@ -321,7 +321,9 @@ def test_a_parameter_override_is_typed_or_named_in_one_line(item, parsed):
     ("compare_protocols.py", ["fire", "frob"], "unknown protocol 'frob'"),
     ("workflow.py", ["--baseline", "HEAD"], "--baseline needs --run and a revision"),
     ("workflow.py", ["--run", "--baseline"], "--baseline needs --run and a revision"),
-    ("workflow.py", ["--run", "--baseline", "no-such-revision"], "no-such-revision^{commit}: not a revision")])
+    ("workflow.py", ["--run", "--baseline", "no-such-revision"], "no-such-revision^{commit}: not a revision"),
+    ("kernel_profile.py", ["four"], "expected [FED]"),
+    ("kernel_profile.py", ["4", "8"], "expected [FED]")])
 def test_the_benchmarks_check_every_argument_before_any_work(script, args, message):
     """A bad argument anywhere on the line: one line naming it, exit 1, no packing made."""
     from pathlib import Path
@@ -331,6 +333,25 @@ def test_the_benchmarks_check_every_argument_before_any_work(script, args, messa
                          timeout=120)
     assert res.returncode == 1 and res.stdout == "", (res.stdout, res.stderr)
     assert res.stderr.count("\n") == 1 and message in res.stderr and "Traceback" not in res.stderr, res.stderr
+
+
+def test_the_kernel_profile_fits_the_kernel_it_instruments():
+    """bench/kernel_profile.py inserts its clock reads at anchors in granstat/kernels.py: each must
+    still be there once (the profile's own run checks that the copy gives the same bits), the copy
+    must be valid Python, and a kernel without an anchor is refused by name."""
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("kernel_profile", root / "bench" / "kernel_profile.py")
+    profile = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(profile)
+    source = (root / "src" / "granstat" / "kernels.py").read_text()
+    copy = profile.instrumented(source)
+    compile(copy, "kernels.py", "exec")
+    assert copy.count("_clock()") > 2 * len(profile.PARTS)
+    with pytest.raises(ValueError, match="occurs 0 times"):
+        profile.instrumented(source.replace("    # --- checks ---\n", "    # checks\n"))
 
 
 def test_wall_forces_reads_headerless_and_decimal_comma_files(tmp_path):
