@@ -35,6 +35,8 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+from _git import git
+
 ROOT = Path(__file__).resolve().parents[1]
 YARDSTICK_RUNS = 3
 """Runs of the yardstick before and after a timed run."""
@@ -70,11 +72,7 @@ def summary(results: Path) -> None:
 
 
 def _git(*args: str) -> str:
-    res = subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True)
-    if res.returncode:
-        why = (res.stderr.strip().splitlines() or ["not a revision of this repository"])[-1]
-        raise SystemExit(f"bench/workflow.py: git {' '.join(args)}: {why}")
-    return res.stdout.strip()
+    return git("bench/workflow.py", *args)
 
 
 def _paper_run(tree: Path, env: dict[str, str]) -> float:

@@ -323,7 +323,11 @@ def test_a_parameter_override_is_typed_or_named_in_one_line(item, parsed):
     ("workflow.py", ["--run", "--baseline"], "--baseline needs --run and a revision"),
     ("workflow.py", ["--run", "--baseline", "no-such-revision"], "no-such-revision^{commit}: not a revision"),
     ("kernel_profile.py", ["four"], "expected [FED]"),
-    ("kernel_profile.py", ["4", "8"], "expected [FED]")])
+    ("kernel_profile.py", ["4", "8"], "expected [FED]"),
+    ("kernel_ab.py", [], "expected REV [REPS] [FED]"),
+    ("kernel_ab.py", ["HEAD", "0"], "expected REV [REPS] [FED]"),
+    ("kernel_ab.py", ["HEAD", "9", "two"], "expected REV [REPS] [FED]"),
+    ("kernel_ab.py", ["no-such-revision", "9"], "no-such-revision^{commit}: not a revision")])
 def test_the_benchmarks_check_every_argument_before_any_work(script, args, message):
     """A bad argument anywhere on the line: one line naming it, exit 1, no packing made."""
     from pathlib import Path
@@ -352,6 +356,30 @@ def test_the_kernel_profile_fits_the_kernel_it_instruments():
     assert copy.count("_clock()") > 2 * len(profile.PARTS)
     with pytest.raises(ValueError, match="occurs 0 times"):
         profile.instrumented(source.replace("    # --- checks ---\n", "    # checks\n"))
+
+
+def test_the_kernel_ab_copies_import_side_by_side(tmp_path):
+    """bench/kernel_ab.py times two codes in one interpreter: a revision's package and this tree's,
+    copied as granstat_base and granstat_work, must import together, each its own modules."""
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "bench"))
+    try:
+        spec = importlib.util.spec_from_file_location("kernel_ab", root / "bench" / "kernel_ab.py")
+        ab = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(ab)
+        ab.copies(ab.git(ab.WHO, "rev-parse", "HEAD"), tmp_path)
+    finally:
+        sys.path.remove(str(root / "bench"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["granstat_base", "granstat_work"]
+    code = ("import granstat_base.engine as b, granstat_work.engine as w; "
+            "assert b.kernels.__name__ == 'granstat_base.kernels' and w.kernels.__name__ == 'granstat_work.kernels'; "
+            "assert b.PackingParams is not w.PackingParams; print('ok')")
+    res = subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": str(tmp_path)},
+                         capture_output=True, text=True)
+    assert res.returncode == 0 and res.stdout.strip() == "ok", res.stderr
 
 
 def test_wall_forces_reads_headerless_and_decimal_comma_files(tmp_path):
