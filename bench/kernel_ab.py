@@ -17,13 +17,14 @@ falling gas's final positions and velocities; of each packing's positions and ra
 meant to keep the numerics must print ``same bits: yes``; one that changes them needs a
 paper-scale ``granstat compare-runs`` instead (README, Performance).
 
-How much to trust a ratio: ``REV = HEAD`` on an unchanged tree compares the code with itself
-(1.002, 1.000 and 1.014 in three processes of nine pairs here), so a ratio within ~1.5 % of 1 is
-noise, and a few per cent only means something if it holds over several processes.  Time whole
+How much to trust a ratio: ``REV = HEAD`` on an unchanged tree compares the code with itself.
+Here it gave 1.002, 1.000 and 1.014 in three processes of nine pairs one day, and 0.930 (nine
+pairs) and 0.995 (fifteen) in an hour when single pairs spread over 0.87-1.18: run that check in
+the same hour, and believe a difference of a few per cent only if it holds over several processes.  Time whole
 kernel calls only, as here: a numba function called many times from Python pays its dispatcher,
 which is not the same for two copies of a package in one process.
 
-Usage: python bench/kernel_ab.py REV [REPS] [FED]   (REPS 9 and FED 2 by default)
+Usage: python bench/kernel_ab.py REV [REPS] [FED]   (REPS 15 and FED 2 by default)
 """
 
 from __future__ import annotations
@@ -57,7 +58,7 @@ def parse_args(args: list[str]) -> tuple[str, int, int]:
     if any(not a.isdigit() for a in counts) or (counts and int(counts[0]) < 1):
         raise SystemExit(f"{WHO}: {usage}, got {' '.join(args)!r}")
     commit = git(WHO, "rev-parse", "--verify", "--quiet", f"{args[0]}^{{commit}}")
-    reps = int(counts[0]) if counts else 9
+    reps = int(counts[0]) if counts else 15
     fed = int(counts[1]) if len(counts) > 1 else 2
     return commit, reps, fed
 
