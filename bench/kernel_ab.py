@@ -20,9 +20,9 @@ paper-scale ``granstat compare-runs`` instead (README, Performance).
 How much to trust a ratio: ``REV = HEAD`` on an unchanged tree compares the code with itself.
 Here it gave 1.002, 1.000 and 1.014 in three processes of nine pairs one day, and 0.930 (nine
 pairs) and 0.995 (fifteen) in an hour when single pairs spread over 0.87-1.18: run that check in
-the same hour, and believe a difference of a few per cent only if it holds over several processes.  Time whole
-kernel calls only, as here: a numba function called many times from Python pays its dispatcher,
-which is not the same for two copies of a package in one process.
+the same hour, and believe a difference of a few per cent only if it holds over several
+processes.  Time whole kernel calls only, as here: a numba function called many times from Python
+pays its dispatcher, which is not the same for two copies of a package in one process.
 
 Usage: python bench/kernel_ab.py REV [REPS] [FED]   (REPS 15 and FED 2 by default)
 """

@@ -35,9 +35,8 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
-from _git import git
+from _git import ROOT, git
 
-ROOT = Path(__file__).resolve().parents[1]
 YARDSTICK_RUNS = 3
 """Runs of the yardstick before and after a timed run."""
 
