@@ -20,8 +20,9 @@ beyond their reach and the rebuild's triggers (``over``), the contact-list compa
 (``compact``), the second half kick (``kick``), the adaptive step (``adapt``), the feed's
 bookkeeping (``book``), FIRE's velocity mixing (``fire``) and the static checks (``check``);
 what called each full build (the free-fall frame's margin, more grains beyond their reach than a
-re-listing takes, a re-listing that hit its limits); and the pairs per force call and how many of
-them touch.  The pair count is taken by a loop of this script's own, timed apart and left out of
+re-listing takes, a re-listing that hit its limits); the pairs per force call and how many of
+them touch; and how the force calls' time splits into the gather of the pairs' separations, the
+contact law and the sums per grain (:func:`granstat.kernels.forces`).  The pair count is taken by a loop of this script's own, timed apart and left out of
 every share.
 
 The shares include the clock reads themselves, whose cost the script measures and prints (11 ns a
@@ -82,6 +83,16 @@ EDITS = [
     ("    x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius\n    reach = nb.reach\n    n = x.shape[0]\n    r_max = 0.0\n",
      "    _tb = _clock()\n    x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius\n    reach = nb.reach\n    n = x.shape[0]\n"
      "    r_max = 0.0\n"),
+    # the force call's own parts (gather, contact law, sums) into slots 10-12 of the list's n_tail
+    # (the contact list's too: its slots are added to the Verlet list's on return)
+    ("nb.in_frame, np.array([0.0, np.inf]), np.zeros(1, np.int64))",
+     "nb.in_frame, np.array([0.0, np.inf]), np.zeros(16, np.int64))"),
+    ("    w = nb.work\n    _pair_separations(", "    w = nb.work\n    _tf = _clock()\n    _pair_separations("),
+    ("    _pair_forces(w[0], w[1], w[2]", "    _tg = _clock()\n    nb.n_tail[10] += _tg - _tf\n    _pair_forces(w[0], w[1], w[2]"),
+    ("    _sum_pair_forces(g.z,", "    _tf = _clock()\n    nb.n_tail[11] += _tf - _tg\n    _sum_pair_forces(g.z,"),
+    ("        _sum_tail_forces(nb.start[g.x.shape[0]], nb.n_tail[0], nb.i, nb.j, w[3], w[4], fx, fz)\n",
+     "        _sum_tail_forces(nb.start[g.x.shape[0]], nb.n_tail[0], nb.i, nb.j, w[3], w[4], fx, fz)\n"
+     "    nb.n_tail[12] += _clock() - _tf\n"),
     ("    nb.n_tail[0] = 0\n    # above[c]", "    prof = nb.n_tail.copy()\n    nb.n_tail[0] = 0\n    # above[c]"),
     ("    for i in range(n):\n        nb.start[i] = k\n        above[cz[i] * ncx + cx[i]] -= np.uint64(1)\n",
      "    prof[1] += _clock() - _tb\n    _tp = _clock()\n    cat = 0\n    for i in range(n):\n        _tq = _clock()\n"
@@ -142,7 +153,8 @@ EDITS = [
     ("        if st.steps % STOP_EVERY == 0 and st.stop != 0:",
      "        st.t_check += _clock() - _t1\n        if st.steps % STOP_EVERY == 0 and st.stop != 0:"),
     ("    _place_carried(z, feed, st.feed_drop, n_live, n)\n    st.dt = dt\n",
-     "    st.t_total += _clock() - _tt\n    _place_carried(z, feed, st.feed_drop, n_live, n)\n    st.dt = dt\n"),
+     "    st.t_total += _clock() - _tt\n    nb.n_tail[10:13] += near.n_tail[10:13]\n"
+     "    _place_carried(z, feed, st.feed_drop, n_live, n)\n    st.dt = dt\n"),
 ]
 
 
@@ -158,7 +170,7 @@ def instrumented(source: str) -> str:
     return source
 
 
-READS_PER_STEP = 22
+READS_PER_STEP = 26
 """Clock reads of the instrumented loop in a step without a build or a re-listing (:data:`EDITS`);
 a full build adds one per grain and three."""
 
@@ -195,6 +207,9 @@ def _report(label: str, states: list, builds_parts, wall: float, calls: int, rea
     print(f"    pairs per force call {forced / get['steps']:.0f}, touching {touch / get['steps']:.0f} "
           f"({touch / max(forced, 1) * 100:.0f} %), {part['force'] * us * 1e3 / max(forced, 1):.2f} ns a listed pair "
           f"(the per-grain sums, wall and gravity included)")
+    split = p[10:13] / max(int(np.sum(p[10:13])), 1) * 100
+    print(f"    of the force calls' time (the static checks' calls included): the gather {split[0]:.0f} %, the contact "
+          f"law {split[1]:.0f} %, the sums per grain (weight and wall included) {split[2]:.0f} %")
     reads = READS_PER_STEP * get["steps"] + sum(int(p[6] + p[7] + p[8]) for p in builds_parts) + 3 * get["rebuilds"]
     print(f"    the clock reads themselves: {read_ticks * us * 1e3:.0f} ns each, ~{reads * read_ticks / tot * 100:.1f} % of the "
           f"loop (in the shares above; ~{read_ticks * us * (p[6] + p[7] + p[8]) / b:.0f} us of each full build)", flush=True)
