@@ -23,7 +23,6 @@ the defaults are those of the workflow's amorphous ensemble).
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import subprocess
 import sys
@@ -32,9 +31,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-from compare_protocols import load_ensembles
+from _states import THROUGHPUT_STEPS, falling_gas, paper_params
 
-from granstat.engine import PackingError, PackingParams, initial_gas, make_packing, simulate
+from granstat import engine
+from granstat.engine import PackingError, PackingParams, make_packing, simulate
 from granstat.params import parse_override
 from granstat.lammps import deck_header, find_lmp, write_data
 
@@ -48,16 +48,10 @@ YARDSTICK = dict(gas="lattice", gas_spacing=1.25, adaptive_dt=False, deposition=
 YARDSTICK_EVERY = 2
 """Packings timed between two runs of the yardstick."""
 
-THROUGHPUT_STEPS = 20000
 REPEATS = 5
 """Runs of each throughput measurement (each engine, interleaved; the median is reported).  Five,
 not three: on a noisy day one pair's ratio ranged 4.3-7.5 within minutes, and a median of three
 moved by ~10 % between runs."""
-
-
-def paper_params(overrides: dict) -> PackingParams:
-    geometry, _ = load_ensembles()["amorphous"]
-    return PackingParams(**{**geometry, **overrides})
 
 
 def compile_time() -> float:
@@ -69,11 +63,14 @@ def compile_time() -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
-def states(params: PackingParams) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """(position, velocity, radius) of the falling gas and of a settled pile."""
-    pos, vel, r = initial_gas(params, np.random.default_rng(1))
-    pile = make_packing(params, 1)
-    return {"falling gas": (pos, vel, r), "settled pile": (pile.position, np.zeros_like(pile.position), pile.radius)}
+def states(params: PackingParams) -> tuple[PackingParams, dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]]:
+    """``params`` with the ``fall`` deposition, which both engines run, and the (position,
+    velocity, radius) of the falling gas (:func:`_states.falling_gas`) and of a settled pile (a
+    static packing of that deposition)."""
+    fall, pos, vel, r = falling_gas(engine, params)
+    pile = make_packing(fall, 1)
+    return fall, {"falling gas": (pos, vel, r),
+                  "settled pile": (pile.position, np.zeros_like(pile.position), pile.radius)}
 
 
 def granstat_throughput(params: PackingParams, state, steps: int = THROUGHPUT_STEPS) -> float:
@@ -117,8 +114,8 @@ def lammps_executable() -> str | None:
 def yardstick(lmp: str) -> float:
     """LAMMPS' particle-steps/s on :data:`YARDSTICK`, its start-up included (as
     :data:`LAMMPS_REFERENCE` was measured)."""
-    ref = paper_params(YARDSTICK)
-    return lammps_throughput(lmp, ref, initial_gas(ref, np.random.default_rng(1)), subtract_start_up=False)
+    ref, *gas = falling_gas(engine, paper_params(engine, YARDSTICK))
+    return lammps_throughput(lmp, ref, gas, subtract_start_up=False)
 
 
 def packings(params: PackingParams, seeds: int, stick=None) -> dict[str, float]:
@@ -164,10 +161,10 @@ def main() -> None:
     seeds = int(numbers[0]) if numbers else 8
     md_seeds = int(numbers[1]) if len(numbers) > 1 else seeds
     try:
-        params = paper_params(parse_overrides([a for a in sys.argv[1:] if "=" in a]))
+        params = paper_params(engine, parse_overrides([a for a in sys.argv[1:] if "=" in a]))
     except ValueError as exc:  # a value PackingParams does not allow
         raise SystemExit(f"bench/engine.py: {exc}") from None
-    fall = dataclasses.replace(params, deposition="fall")  # the throughput states: both engines run them
+    fall, throughput_states = states(params)  # both engines run the fall
     print(f"paper system: N={params.n}, radii {params.r_min}-{params.r_max}, width {params.width}, gas_spacing "
           f"{params.gas_spacing}, deposition {params.deposition}, fixed dt of the fall={fall.dt:.4g}, adaptive dt: {params.adaptive_dt} (cap "
           f"{params.dt_cap:.4g} for the stiffest contact possible, until the contacts present are measured), "
@@ -183,7 +180,7 @@ def main() -> None:
               f"(the reference machine: {LAMMPS_REFERENCE:.2g})", flush=True)
     else:
         print("LAMMPS not installed (apt-get install lammps): no yardstick")
-    for name, state in states(fall).items():
+    for name, state in throughput_states.items():
         # REPEATS runs of each engine, interleaved, and the median of each: the VM's speed drifts
         # within a minute by more than the difference between two runs of one engine
         ours, theirs = [], []

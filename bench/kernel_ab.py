@@ -83,14 +83,13 @@ def _compare(reps: int, fed: int) -> None:
     import dataclasses
     import importlib
 
-    import numpy as np
-    from compare_protocols import load_ensembles
+    from _states import THROUGHPUT_STEPS, falling_gas, paper_params
 
     engines = {c: importlib.import_module(f"granstat_{c}.engine") for c in CODES}
-    geometry, _ = load_ensembles()["amorphous"]
-    paper = {c: e.PackingParams(**geometry) for c, e in engines.items()}
-    fall = {c: dataclasses.replace(p, deposition="fall") for c, p in paper.items()}
-    pos, vel, r = engines["base"].initial_gas(fall["base"], np.random.default_rng(1))
+    paper = {c: paper_params(e) for c, e in engines.items()}
+    gases = {c: falling_gas(e, paper[c]) for c, e in engines.items()}
+    fall = {c: gas[0] for c, gas in gases.items()}
+    pos, vel, r = gases["base"][1:]
     for c in CODES:  # compiled and warm
         engines[c].simulate(pos, vel, r, fall[c], 10)
         engines[c].make_packing(dataclasses.replace(paper[c], n=40), 0)
@@ -103,11 +102,11 @@ def _compare(reps: int, fed: int) -> None:
     for k in range(reps):
         for c in order(k):
             t0 = time.perf_counter()
-            x, v = engines[c].simulate(pos, vel, r, fall[c], 20000)
+            x, v = engines[c].simulate(pos, vel, r, fall[c], THROUGHPUT_STEPS)
             times[c].append(time.perf_counter() - t0)
             bits[c].add(_digest(x, v))
     same = len(bits["base"]) == 1 and bits["base"] == bits["work"]
-    print(f"falling gas (20000 steps, {reps} pairs): {_ratios(times)}; same bits: {'yes' if same else 'NO'}",
+    print(f"falling gas ({THROUGHPUT_STEPS} steps, {reps} pairs): {_ratios(times)}; same bits: {'yes' if same else 'NO'}",
           flush=True)
     if fed == 0:
         return

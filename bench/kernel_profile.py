@@ -217,20 +217,17 @@ def _report(label: str, states: list, builds_parts, wall: float, calls: int, rea
 
 def _run_profile(fed: int) -> None:
     """In the interpreter that imports the instrumented copy: run and print."""
-    import dataclasses
     import time
 
     import numpy as np
-    from compare_protocols import load_ensembles
+    from _states import THROUGHPUT_STEPS, falling_gas, paper_params
 
     from granstat import engine, kernels
 
-    geometry, _ = load_ensembles()["amorphous"]
-    paper = engine.PackingParams(**geometry)
-    fall = dataclasses.replace(paper, deposition="fall")
-    pos, vel, r = engine.initial_gas(fall, np.random.default_rng(1))
+    paper = paper_params(engine)
+    fall, pos, vel, r = falling_gas(engine, paper)
 
-    def falling_gas(steps):
+    def run_falling_gas(steps):
         g = engine._grains(pos, vel, r, fall)
         settings = engine.kernel_settings(fall, dt=fall.dt, max_steps=steps, static_criterion=False)
         state = kernels.new_state(fall.dt, 0.0)
@@ -239,12 +236,12 @@ def _run_profile(fed: int) -> None:
         kernels.run(g, nb, settings, state, kernels.no_feed(r.size))
         return time.perf_counter() - t0, state[0], nb, g
 
-    falling_gas(10)  # compiled
+    run_falling_gas(10)  # compiled
     read_ticks = kernels._clock_cost(1_000_000)
-    wall, st, nb, g = falling_gas(20000)
+    wall, st, nb, g = run_falling_gas(THROUGHPUT_STEPS)
     loop = wall * (1 - int(st["t_count"]) / int(st["t_total"]))
     digest = hashlib.sha256(np.concatenate([g.x, g.z, g.vx, g.vz]).tobytes()).hexdigest()
-    _report("falling gas (the first 20000 steps of the fall deposition, fixed step)", [st], [nb.n_tail.copy()], loop, 1, read_ticks)
+    _report(f"falling gas (the first {THROUGHPUT_STEPS} steps of the fall deposition, fixed step)", [st], [nb.n_tail.copy()], loop, 1, read_ticks)
     print(f"FALLING-GAS-BITS {digest}", flush=True)
     if fed == 0:
         return
@@ -275,11 +272,10 @@ def _run_profile(fed: int) -> None:
 
 def _plain_bits() -> str:
     """The falling gas's final state from the package itself (not the copy), for the bit check."""
-    code = ("import dataclasses, hashlib, numpy as np, sys; sys.path.insert(0, 'bench');"
-            "from compare_protocols import load_ensembles; from granstat import engine;"
-            "p = dataclasses.replace(engine.PackingParams(**load_ensembles()['amorphous'][0]), deposition='fall');"
-            "pos, vel, r = engine.initial_gas(p, np.random.default_rng(1));"
-            "x, v = engine.simulate(pos, vel, r, p, 20000);"
+    code = ("import hashlib, numpy as np, sys; sys.path.insert(0, 'bench');"
+            "from _states import THROUGHPUT_STEPS, falling_gas, paper_params; from granstat import engine;"
+            "p, pos, vel, r = falling_gas(engine, paper_params(engine));"
+            "x, v = engine.simulate(pos, vel, r, p, THROUGHPUT_STEPS);"
             "print(hashlib.sha256(np.concatenate([x[:, 0], x[:, 1], v[:, 0], v[:, 1]]).tobytes()).hexdigest())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=Path(__file__).resolve().parent.parent)
