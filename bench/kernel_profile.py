@@ -22,8 +22,8 @@ bookkeeping (``book``), FIRE's velocity mixing (``fire``) and the static checks 
 what called each full build (the free-fall frame's margin, more grains beyond their reach than a
 re-listing takes, a re-listing that hit its limits); the pairs per force call and how many of
 them touch; and how the force calls' time splits into the gather of the pairs' separations, the
-contact law and the sums per grain (:func:`granstat.kernels.forces`).  The pair count is taken by a loop of this script's own, timed apart and left out of
-every share.
+contact law and the sums per grain (:func:`granstat.kernels.forces`).  The pair count is taken by
+a loop of this script's own, timed apart and left out of every share.
 
 The shares include the clock reads themselves, whose cost the script measures and prints (11 ns a
 read here, ~2.5 % of the loop and ~6 % of a full build, which reads the clock once a grain).
