@@ -496,6 +496,49 @@ def test_no_pair_collides_faster_than_the_bound_of_its_grains():
     np.testing.assert_allclose(bound, (0.5 * r * (2.0 / g.mass) ** 2) ** 2, rtol=1e-14)
 
 
+def test_the_shortest_collision_is_the_largest_q_of_every_pair_that_can_meet():
+    """The adaptive step's input, found by a loop that skips the pairs that cannot beat the
+    largest ``Q`` so far and takes the rows from the last down, is the largest ``Q`` of every
+    listed pair that touches or is within the horizon, and of every grain near the wall moving
+    down, each computed here on its own: the same number to the bit, in a jittered gas whose
+    fastest grain is the first, the last or one in the middle of the index range."""
+    from granstat import kernels
+
+    rng = np.random.default_rng(3)
+    nx, nz = 12, 30
+    params = PackingParams(n=nx * nz, width=nx * 1.1)
+    grid = np.stack(np.meshgrid(np.arange(nx) * 1.1 + 0.55, np.arange(nz) * 1.1 + 0.45), -1).reshape(-1, 2)
+    for order in ("up", "down", "random"):
+        pos = grid + rng.uniform(-0.1, 0.1, grid.shape)
+        r = rng.uniform(0.4, 0.6, len(pos))
+        speed = {"up": np.linspace(0.1, 4.0, len(pos)), "down": np.linspace(4.0, 0.1, len(pos)),
+                 "random": rng.uniform(0.1, 4.0, len(pos))}[order]
+        vel = rng.normal(size=pos.shape) * speed[:, None]
+        fastest = {"up": len(pos) - 1, "down": 0, "random": len(pos) // 2}[order]
+        vel[fastest] = [-30.0, -30.0]  # the impact that sets the step: a small grain, towards
+        r[fastest] = 0.4  # its lower-left neighbours
+        g, nb = _verlet(pos, vel, r, params)
+        inv_m = 1.0 / g.mass
+        horizon = 0.05
+        q = kernels.shortest_collision(g, nb, inv_m, kernels.collision_weights(g), horizon)
+        n_pairs = int(nb.start[len(pos)])
+        i, j = nb.i[:n_pairs].astype(np.int64), nb.j[:n_pairs].astype(np.int64)
+        dvx, dvz = g.vx[j] - g.vx[i], g.vz[j] - g.vz[i]
+        dv2 = dvx * dvx + dvz * dvz
+        dx, dz = g.x[j] + nb.shift[:n_pairs] - g.x[i], g.z[j] - g.z[i]
+        gap = np.sqrt(dx * dx + dz * dz) - nb.sum_radii[:n_pairs]
+        meets = (gap <= 0.0) | (gap * gap < horizon * horizon * dv2)
+        inv_m_eff = inv_m[i] + inv_m[j]
+        w = units.reduced_radius(g.radius[i], g.radius[j]) * inv_m_eff * inv_m_eff
+        candidates = [0.0, *(dv2 * (w * w))[meets]]
+        wall_gap = g.z - g.radius
+        falls = (g.vz < 0.0) & ((wall_gap <= 0.0) | (wall_gap * wall_gap < horizon * horizon * g.vz * g.vz))
+        w_wall = g.radius * inv_m * inv_m
+        candidates += list((g.vz * g.vz * (w_wall * w_wall))[falls])
+        assert np.count_nonzero(meets) > 50, order
+        assert q == max(candidates), order
+
+
 def test_the_step_cap_resolves_the_stiffest_contact_present_under_twice_its_load():
     """In a static packing the adaptive step's cap is ``1 / steps_per_static_period`` of the
     small-oscillation period of its stiffest contact, pair or wall, under twice its load, as
@@ -977,6 +1020,27 @@ def test_leaving_the_rigid_feed_out_of_the_verlet_list_changes_no_force():
     (a, carried_a), (b, carried_b) = ends[0.0], ends[np.inf]
     assert carried_a == carried_b and 50 < params.n - carried_a < params.n - 50
     assert np.abs(a - b).max() < 1e-8
+
+
+def test_the_release_levels_maximum_on_the_bits_is_the_maximum_of_the_doubles():
+    """The feed's bookkeeping takes the release level's maximum as integers (it vectorises): of
+    positive, negative, tiny, huge and infinite doubles, and of the level alone, it returns the
+    largest value, the very same double."""
+    from granstat import kernels
+
+    rng = np.random.default_rng(7)
+    for n in (0, 1, 2, 7, 100, 1001):
+        for scale in (1e-310, 1e-3, 1.0, 1e300):
+            rows = np.empty(n + 1)
+            rows[:] = rng.normal(size=n + 1) * scale
+            if n > 3:
+                rows[rng.integers(n)] = rng.choice([np.inf, -np.inf, 0.0])
+            expected = rows.max()
+            got = kernels._max_as_ordered(rows, rows.view(np.int64), n)
+            assert got == expected and np.signbit(got) == np.signbit(expected), (n, scale)
+            assert rows[n] == expected
+    rows = np.array([-3.0, -1.0, -2.0, -5.0])  # every row below zero: the ordering of negatives
+    assert kernels._max_as_ordered(rows, rows.view(np.int64), 3) == -1.0
 
 
 def test_the_feed_releases_the_same_grains_whatever_order_the_gas_is_indexed_in():

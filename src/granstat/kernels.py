@@ -1297,11 +1297,14 @@ def shortest_collision(g, nb, inv_m, bound, horizon):
     ``v = |v_j - v_i|`` and ``R_eff``, ``m_eff`` the pair's reduced radius and mass, and over the
     particles closer to the wall than ``horizon |v_z|`` and moving down (``R_eff = r``,
     ``m_eff = m``).  ``0`` if none.  A pair is tested only if it could beat the largest ``Q`` so
-    far at the larger of its two grains' ``bound`` (:func:`collision_weights`)."""
+    far at the larger of its two grains' ``bound`` (:func:`collision_weights`).  The rows are taken
+    from the last down: a fed gas is indexed bottom-up (:func:`_bottom_up`), so the grains falling
+    onto the deposit, whose impacts set the step, come first, and most pairs of the pile then fail
+    that test before their distance is computed; a maximum is the same in any order."""
     x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius
     h2 = horizon * horizon
     q_max = 0.0
-    for i in range(nb.n_live[0]):  # a frozen grain is far above everything
+    for i in range(nb.n_live[0] - 1, -1, -1):  # a frozen grain is far above everything
         xi = x[i]
         zi = z[i]
         vxi = vx[i]
@@ -1491,6 +1494,31 @@ def _raised_level(level, top, touched, v2, rest2):
     return top if touched & (v2 < rest2) & (top > level) else level
 
 
+_SIGN_BITS = np.int64(0x7FFFFFFFFFFFFFFF)
+
+
+@numba.njit(inline="always")
+def _as_ordered(b):
+    """The bits ``b`` of a double as a signed integer that orders as the doubles' values do (those
+    of a negative one with all but the sign flipped); the map is its own inverse."""
+    return b ^ ((b >> 63) & _SIGN_BITS)
+
+
+@numba.njit(inline="always")
+def _max_as_ordered(rows, bits, n):
+    """``max(rows[0], ..., rows[n])`` of doubles, none of them NaN, computed on their bits
+    ``bits`` (``rows.view(np.int64)``, :func:`_as_ordered`), so the same number; it is stored in
+    ``rows[n]``.  An integer maximum vectorises; a maximum of doubles does not without fast-math,
+    which would loosen every other expression of its loop as well.  Of ``-0.0`` and ``+0.0`` it
+    returns ``+0.0``; the release level's rows never hold both (each is ``rows[n]`` or above it,
+    :func:`_raised_level`)."""
+    best = _as_ordered(bits[n])
+    for i in range(n):
+        best = max(best, _as_ordered(bits[i]))
+    bits[n] = _as_ordered(best)
+    return rows[n]
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _next_carried(carried, i):
     """The lowest index ``>= i`` of a carried grain (N if none)."""
@@ -1607,6 +1635,8 @@ def run(g, nb, s, state, feed):
     st.carried = n_carried
     st.release_level = max(st.release_level, s.feed_height)
     rest2 = (0.1 * FALL_SPEED) ** 2  # at rest on the deposit: touched and slower than this
+    level_rows = np.empty(n + 1)  # each free grain's candidate release level (the bookkeeping)
+    level_bits = level_rows.view(np.int64)
     carried_above = _rigid_above(st, s)
     z_start = feed.z_start
     bottom_up = _bottom_up(feed)
@@ -1814,9 +1844,15 @@ def run(g, nb, s, state, feed):
             # +0.0: the same bits), a struck one is released; the highest grain at rest on the
             # deposit raises the release level (a maximum: the same in any order)
             level = st.release_level - s.feed_height
-            for i in range(min(first_carried, n_live)):  # free grains: none below it is carried
+            # the free grains (none below first_carried is carried): each grain's candidate level
+            # into a row, then its maximum as integers, which vectorises (a maximum of doubles
+            # does not, without fast-math) and is the same number (_max_as_ordered)
+            n_free = min(first_carried, n_live)
+            for i in range(n_free):
                 touched = (fx[i] != 0.0) | (fz[i] != -m[i] * _GRAVITY)
-                level = _raised_level(level, z[i] + r[i], touched, vx[i] * vx[i] + vz[i] * vz[i], rest2)
+                level_rows[i] = _raised_level(level, z[i] + r[i], touched, vx[i] * vx[i] + vz[i] * vz[i], rest2)
+            level_rows[n_free] = level
+            level = _max_as_ordered(level_rows, level_bits, n_free)
             for i in range(first_carried, n_live):
                 touched = (fx[i] != 0.0) | (fz[i] != -m[i] * _GRAVITY)
                 if carried[i]:
