@@ -1845,8 +1845,7 @@ def run(g, nb, s, state, feed):
             # deposit raises the release level (a maximum: the same in any order)
             level = st.release_level - s.feed_height
             # the free grains (none below first_carried is carried): each grain's candidate level
-            # into a row, then its maximum as integers, which vectorises (a maximum of doubles
-            # does not, without fast-math) and is the same number (_max_as_ordered)
+            # into a row, then the row's maximum (_max_as_ordered, a loop that vectorises)
             n_free = min(first_carried, n_live)
             for i in range(n_free):
                 touched = (fx[i] != 0.0) | (fz[i] != -m[i] * _GRAVITY)
