@@ -19,8 +19,14 @@ between runs made the same hour, so it prints both wall times and their ratio.  
 kernels are compiled before their clocks start, the yardstick runs before, between and after, and
 the worktree is removed at the end (kept, and named, if its run fails).
 
-Usage: python bench/workflow.py [--run [--baseline REV]] [RESULTS_DIR]   (default ``results``, where
-a run that has not happened yet is only reported; ``--run`` makes ``results``)
+``--order`` (with ``--baseline``) sets the sequence of the runs, ``A`` for the baseline and ``B``
+for this tree: ``AB`` by default, ``ABA`` or ``ABBA`` to cancel a drift of the machine's speed
+that is linear in time (its ratio is then the mean of this tree's wall times over the mean of the
+baseline's). The first ``B`` run makes ``results``; a later one runs this tree's ``HEAD`` in a
+temporary worktree, so the tree must then have no uncommitted change to a tracked file.
+
+Usage: python bench/workflow.py [--run [--baseline REV [--order AB...]]] [RESULTS_DIR]   (default
+``results``, where a run that has not happened yet is only reported; ``--run`` makes ``results``)
 """
 
 from __future__ import annotations
@@ -98,9 +104,10 @@ def _minutes(wall: float) -> str:
     return f"{m} min {s:02d} s ({wall:.0f} s)"
 
 
-def timed_run(results: Path, baseline: str | None = None) -> None:
+def timed_run(results: Path, baseline: str | None = None, order: str = "AB") -> None:
     """The paper-scale run into ``results`` (which must not exist), bracketed by the yardstick;
-    with ``baseline``, that revision's run first, in a temporary worktree."""
+    with ``baseline``, that revision's runs and this tree's in ``order`` (module docstring), each
+    run but the first of this tree in a temporary worktree."""
     from engine import LAMMPS_REFERENCE, lammps_executable, yardstick
 
     if results.resolve() != (ROOT / "results").resolve():
@@ -108,6 +115,14 @@ def timed_run(results: Path, baseline: str | None = None) -> None:
     rev = _git("rev-parse", "--verify", "--quiet", f"{baseline}^{{commit}}") if baseline else None
     if results.exists():
         raise SystemExit(f"bench/workflow.py: {results} exists: move it away first (a timed run starts from nothing)")
+    if not rev:
+        order = "B"
+    head = None
+    if order.count("B") > 1:
+        if _git("status", "--porcelain", "--untracked-files=no"):
+            raise SystemExit(f"bench/workflow.py: --order {order} runs this tree's HEAD again in a worktree, but "
+                             "the tree has uncommitted changes: commit them first")
+        head = _git("rev-parse", "HEAD")
     lmp = lammps_executable()
     if not lmp:
         print("LAMMPS not installed (apt-get install lammps): the run is not scaled", flush=True)
@@ -125,27 +140,42 @@ def timed_run(results: Path, baseline: str | None = None) -> None:
                      f"to {wall * max(around) / LAMMPS_REFERENCE / 60:.1f} by the slowest and the fastest run)")
         print(line, flush=True)
 
-    first = sticks()
-    base_wall = None
+    walls: dict[str, list[float]] = {"A": [], "B": []}
+    scaled: dict[str, list[float]] = {"A": [], "B": []}
+    before = sticks()
+    for step, who in enumerate(order, 1):
+        if who == "B" and not walls["B"]:
+            tree, env = ROOT, dict(os.environ, PYTHONPATH=str(ROOT / "src"))  # this tree's granstat, installed or not
+        else:
+            commit = rev if who == "A" else head
+            tree = Path(tempfile.mkdtemp(prefix="granstat-timed-")) / commit[:12]
+            _git("worktree", "add", "--detach", str(tree), commit)
+            env = dict(os.environ, PYTHONPATH=str(tree / "src"), NUMBA_CACHE_DIR=str(tree / ".numba-cache"))
+        wall = _paper_run(tree, env)
+        after = sticks()
+        name = f"baseline {rev[:12]}" if who == "A" else ("this tree" if rev else "paper run")
+        report(f"{name} (run {step} of {order})" if len(order) > 2 else name, wall, before + after)
+        if tree != ROOT:
+            _git("worktree", "remove", "--force", str(tree))
+            shutil.rmtree(tree.parent, ignore_errors=True)
+        walls[who].append(wall)
+        if before + after:
+            scaled[who].append(wall * statistics.median(before + after))
+        before = after
     if rev:
-        tree = Path(tempfile.mkdtemp(prefix="granstat-baseline-")) / rev[:12]
-        _git("worktree", "add", "--detach", str(tree), rev)
-        env = dict(os.environ, PYTHONPATH=str(tree / "src"), NUMBA_CACHE_DIR=str(tree / ".numba-cache"))
-        base_wall = _paper_run(tree, env)
-        middle = sticks()
-        report(f"baseline {rev[:12]}", base_wall, first + middle)
-        _git("worktree", "remove", "--force", str(tree))
-        shutil.rmtree(tree.parent, ignore_errors=True)
-        first = middle
-    wall = _paper_run(ROOT, dict(os.environ, PYTHONPATH=str(ROOT / "src")))  # this tree's granstat, installed or not
-    report("this tree" if rev else "paper run", wall, first + sticks())
-    if base_wall is not None:
-        print(f"this tree / baseline {rev[:12]}: {wall / base_wall:.3f} of the wall time, the same day", flush=True)
+        ratio = statistics.mean(walls["B"]) / statistics.mean(walls["A"])
+        line = f"this tree / baseline {rev[:12]}: {ratio:.3f} of the wall time, the same day"
+        if len(order) > 2:
+            line += f" (the mean of its {len(walls['B'])} runs over the mean of the baseline's {len(walls['A'])}, {order})"
+        if scaled["A"]:
+            line += (f"; {statistics.mean(scaled['B']) / statistics.mean(scaled['A']):.3f} with each run scaled by "
+                     "the median of its yardstick runs")
+        print(line, flush=True)
 
 
 def main() -> None:
     args = sys.argv[1:]
-    usage = "usage: [--run [--baseline REV]] [RESULTS_DIR]"
+    usage = "usage: [--run [--baseline REV [--order AB...]]] [RESULTS_DIR]"
     run = "--run" in args
     args = [a for a in args if a != "--run"]
     baseline = None
@@ -155,11 +185,21 @@ def main() -> None:
             raise SystemExit(f"bench/workflow.py: --baseline needs --run and a revision ({usage})")
         baseline = args.pop(at + 1)
         args.pop(at)
+    order = "AB"
+    if "--order" in args:
+        at = args.index("--order")
+        if baseline is None or at + 1 >= len(args):
+            raise SystemExit(f"bench/workflow.py: --order needs --baseline and a sequence of A and B ({usage})")
+        order = args.pop(at + 1)
+        args.pop(at)
+        if not (set(order) <= {"A", "B"} and "A" in order and "B" in order and len(order) <= 6):
+            raise SystemExit(f"bench/workflow.py: --order {order!r}: expected 2 to 6 letters A (the baseline) and "
+                             f"B (this tree), at least one of each, e.g. ABA")
     if len(args) > 1 or any(a.startswith("-") for a in args):
         raise SystemExit(f"bench/workflow.py: bad arguments {sys.argv[1:]} ({usage})")
     results = Path(args[0]) if args else ROOT / "results"
     if run:
-        timed_run(results, baseline)
+        timed_run(results, baseline, order)
     if not (results / "benchmarks").is_dir():
         if args:
             raise SystemExit(f"bench/workflow.py: {results / 'benchmarks'}: no such directory")
