@@ -521,22 +521,9 @@ def test_the_shortest_collision_is_the_largest_q_of_every_pair_that_can_meet():
         inv_m = 1.0 / g.mass
         horizon = 0.05
         q = kernels.shortest_collision(g, nb, inv_m, kernels.collision_weights(g), horizon)
-        n_pairs = int(nb.start[len(pos)])
-        i, j = nb.i[:n_pairs].astype(np.int64), nb.j[:n_pairs].astype(np.int64)
-        dvx, dvz = g.vx[j] - g.vx[i], g.vz[j] - g.vz[i]
-        dv2 = dvx * dvx + dvz * dvz
-        dx, dz = g.x[j] + nb.shift[:n_pairs] - g.x[i], g.z[j] - g.z[i]
-        gap = np.sqrt(dx * dx + dz * dz) - nb.sum_radii[:n_pairs]
-        meets = (gap <= 0.0) | (gap * gap < horizon * horizon * dv2)
-        inv_m_eff = inv_m[i] + inv_m[j]
-        w = units.reduced_radius(g.radius[i], g.radius[j]) * inv_m_eff * inv_m_eff
-        candidates = [0.0, *(dv2 * (w * w))[meets]]
-        wall_gap = g.z - g.radius
-        falls = (g.vz < 0.0) & ((wall_gap <= 0.0) | (wall_gap * wall_gap < horizon * horizon * g.vz * g.vz))
-        w_wall = g.radius * inv_m * inv_m
-        candidates += list((g.vz * g.vz * (w_wall * w_wall))[falls])
-        assert np.count_nonzero(meets) > 50, order
-        assert q == max(candidates), order
+        pair_q, wall_q = _impact_qs(g, nb, len(pos), horizon)
+        assert nb.n_tail[0] == 0 and np.count_nonzero(pair_q) > 50, order
+        assert q == max(pair_q.max(), wall_q.max()), order
 
 
 def test_the_step_cap_resolves_the_stiffest_contact_present_under_twice_its_load():

@@ -1342,27 +1342,11 @@ def shortest_collision(g, nb, inv_m, bound, horizon):
                     w = reduced_radius(r[i], r[j]) * inv_m_eff * inv_m_eff
                     if dv2 * (w * w) > q_max:
                         q_max = dv2 * (w * w)
-        gap = zi - r[i]
-        if vzi < 0.0 and (gap <= 0.0 or gap * gap < h2 * vzi * vzi):
-            w = r[i] * inv_m[i] * inv_m[i]
-            if vzi * vzi * (w * w) > q_max:
-                q_max = vzi * vzi * (w * w)
+        q_max = max(q_max, _wall_q(g, inv_m, i, h2))
     # the re-listed pairs (relist)
     tail = nb.start[x.shape[0]]
     for k in range(tail, tail + nb.n_tail[0]):
-        a = nb.i[k]
-        b = nb.j[k]
-        dvx = vx[b] - vx[a]
-        dvz = vz[b] - vz[a]
-        dv2 = dvx * dvx + dvz * dvz
-        dx = x[b] + nb.shift[k] - x[a]
-        dz = z[b] - z[a]
-        gap = math.sqrt(dx * dx + dz * dz) - nb.sum_radii[k]
-        if gap <= 0.0 or gap * gap < h2 * dv2:
-            inv_m_eff = inv_m[a] + inv_m[b]
-            w = reduced_radius(r[a], r[b]) * inv_m_eff * inv_m_eff
-            if dv2 * (w * w) > q_max:
-                q_max = dv2 * (w * w)
+        q_max = max(q_max, _impact_q(g, nb, inv_m, nb.i[k], nb.j[k], k, h2))
     return q_max
 
 
@@ -1381,6 +1365,18 @@ def _impact_q(g, nb, inv_m, a, b, k, h2):
         inv_m_eff = inv_m[a] + inv_m[b]
         w = reduced_radius(r[a], r[b]) * inv_m_eff * inv_m_eff
         return dv2 * (w * w)
+    return 0.0
+
+
+@numba.njit(inline="always")
+def _wall_q(g, inv_m, i, h2):
+    """``Q`` of grain ``i``'s impact on the wall (``R_eff = r``, ``m_eff = m``), ``0`` if it moves up
+    or is further than the horizon (squared: ``h2``) at its speed."""
+    vz = g.vz[i]
+    gap = g.z[i] - g.radius[i]
+    if vz < 0.0 and (gap <= 0.0 or gap * gap < h2 * vz * vz):
+        w = g.radius[i] * inv_m[i] * inv_m[i]
+        return vz * vz * (w * w)
     return 0.0
 
 
@@ -1407,11 +1403,7 @@ def relisted_collision(g, nb, rl, inv_m, relisted, n_relisted, horizon):
             k = tail + t
             q_max = max(q_max, _impact_q(g, nb, inv_m, nb.i[k], nb.j[k], k, h2))
             t = rl.tail_next[2 * t] if nb.i[k] == p else rl.tail_next[2 * t + 1]
-        vz = g.vz[p]
-        gap = g.z[p] - g.radius[p]
-        if vz < 0.0 and (gap <= 0.0 or gap * gap < h2 * vz * vz):
-            w = g.radius[p] * inv_m[p] * inv_m[p]
-            q_max = max(q_max, vz * vz * (w * w))
+        q_max = max(q_max, _wall_q(g, inv_m, p, h2))
     return q_max
 
 
