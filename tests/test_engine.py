@@ -521,9 +521,22 @@ def test_the_shortest_collision_is_the_largest_q_of_every_pair_that_can_meet():
         inv_m = 1.0 / g.mass
         horizon = 0.05
         q = kernels.shortest_collision(g, nb, inv_m, kernels.collision_weights(g), horizon)
-        pair_q, wall_q = _impact_qs(g, nb, len(pos), horizon)
-        assert nb.n_tail[0] == 0 and np.count_nonzero(pair_q) > 50, order
-        assert q == max(pair_q.max(), wall_q.max()), order
+        n_pairs = int(nb.start[len(pos)])
+        i, j = nb.i[:n_pairs].astype(np.int64), nb.j[:n_pairs].astype(np.int64)
+        dvx, dvz = g.vx[j] - g.vx[i], g.vz[j] - g.vz[i]
+        dv2 = dvx * dvx + dvz * dvz
+        dx, dz = g.x[j] + nb.shift[:n_pairs] - g.x[i], g.z[j] - g.z[i]
+        gap = np.sqrt(dx * dx + dz * dz) - nb.sum_radii[:n_pairs]
+        meets = (gap <= 0.0) | (gap * gap < horizon * horizon * dv2)
+        inv_m_eff = inv_m[i] + inv_m[j]
+        w = units.reduced_radius(g.radius[i], g.radius[j]) * inv_m_eff * inv_m_eff
+        candidates = [0.0, *(dv2 * (w * w))[meets]]
+        wall_gap = g.z - g.radius
+        falls = (g.vz < 0.0) & ((wall_gap <= 0.0) | (wall_gap * wall_gap < horizon * horizon * g.vz * g.vz))
+        w_wall = g.radius * inv_m * inv_m
+        candidates += list((g.vz * g.vz * (w_wall * w_wall))[falls])
+        assert np.count_nonzero(meets) > 50, order
+        assert q == max(candidates), order
 
 
 def test_the_step_cap_resolves_the_stiffest_contact_present_under_twice_its_load():
@@ -812,42 +825,6 @@ def test_the_free_fall_frame_and_a_partial_relisting_keep_every_pair_that_can_to
         touching = _touching_after_moves(x_ref, z_ref, radius, nb.reach, now, dz, params.width, rng)
         assert len(touching) > 100
         assert touching <= set(listed)
-    # the step after a re-listing: the largest Q of the re-listed grains' pairs, old and new, and
-    # of their impacts on the wall; with every grain, that of the whole list
-    g.vx[:], g.vz[:] = rng.normal(0.0, 2.0, n), rng.normal(-1.0, 2.0, n)
-    g.z[moved[:2]] = radius[moved[:2]] * 0.99  # two of them on the wall
-    g.vz[moved[:2]] = -3.0
-    inv_m, horizon = 1.0 / g.mass, 0.5
-    pair_q, wall_q = _impact_qs(g, nb, n, horizon)
-    mine = np.isin(np.array(listed), moved).any(axis=1)
-    assert mine.sum() > 20 and (pair_q[mine] > 0).sum() > 5 and (wall_q[moved] > 0).sum() == 2
-    expected = max(pair_q[mine].max(), wall_q[moved].max())
-    assert kernels.relisted_collision(g, nb, rl, inv_m, moved, moved.size, horizon) == expected
-    assert kernels.relisted_collision(g, nb, rl, inv_m, moved, 0, horizon) == 0.0
-    everyone = np.arange(n)
-    full = kernels.shortest_collision(g, nb, inv_m, kernels.collision_weights(g), horizon)
-    assert full == max(pair_q.max(), wall_q.max()) > expected
-    assert kernels.relisted_collision(g, nb, rl, inv_m, everyone, n, horizon) == full
-
-
-def _impact_qs(g, nb, n, horizon):
-    """``Q`` of :func:`granstat.kernels.shortest_collision` of every listed pair (rows and pairs
-    after them, in the order of :func:`_listed_pairs`) and of every grain's impact on the wall,
-    each computed on its own (0 where it cannot meet within the horizon)."""
-    k = int(nb.start[n]) + int(nb.n_tail[0])
-    i, j = nb.i[:k].astype(np.int64), nb.j[:k].astype(np.int64)
-    inv_m = 1.0 / g.mass
-    dvx, dvz = g.vx[j] - g.vx[i], g.vz[j] - g.vz[i]
-    dv2 = dvx * dvx + dvz * dvz
-    dx, dz = g.x[j] + nb.shift[:k] - g.x[i], g.z[j] - g.z[i]
-    gap = np.sqrt(dx * dx + dz * dz) - nb.sum_radii[:k]
-    meets = (gap <= 0.0) | (gap * gap < horizon * horizon * dv2)
-    inv_m_eff = inv_m[i] + inv_m[j]
-    w = units.reduced_radius(g.radius[i], g.radius[j]) * inv_m_eff * inv_m_eff
-    wall_gap = g.z - g.radius
-    falls = (g.vz < 0.0) & ((wall_gap <= 0.0) | (wall_gap * wall_gap < horizon * horizon * g.vz * g.vz))
-    w_wall = g.radius * inv_m * inv_m
-    return np.where(meets, dv2 * (w * w), 0.0), np.where(falls, g.vz * g.vz * (w_wall * w_wall), 0.0)
 
 
 def test_the_contact_list_holds_every_pair_that_can_touch_and_gives_the_same_forces_to_the_bit():
@@ -997,36 +974,27 @@ def test_the_feed_carries_the_gas_rigidly_and_releases_it_above_the_deposit():
     assert np.hypot(g.vx, g.vz)[~carried].max() < 2 * np.sqrt(params.feed_speed**2 + 2 * 9.0)
 
 
-def test_carried_grains_list_their_pairs_at_their_own_reach_and_none_among_the_rigid_ones():
-    """With carried grains the list holds exactly the pairs of the rule -- closer than ``r_i + r_j +
-    reach_i + reach_j``, a carried grain's reach :data:`~granstat.kernels.CARRIED_REACH`, or the
-    widest scan a narrow box allows -- less the pairs of two carried grains both above
-    ``carried_above``, each pair once; without carried grains it is the plain list."""
+def test_pairs_of_carried_grains_high_above_the_release_level_are_left_out_of_the_verlet_list():
+    """The list with carried grains is the plain list without exactly the pairs of two carried
+    grains both above ``carried_above``, every other pair in the same order."""
     from granstat import kernels
     from granstat.engine import _grains, initial_gas
 
-    for width in (12.0, 24.0):
-        params = PackingParams(n=int(25 * width), width=width, gas_spacing=1.3)
-        pos, vel, radius = initial_gas(params, np.random.default_rng(4))
-        cell = 2 * radius.max() + params.skin  # 8 and 16 columns of cells: scans of 3 and 7 at most
-        carried_reach = min(kernels.CARRIED_REACH, 0.5 * ((int(width // cell) - 1) // 2 * cell - 2 * radius.max()))
-        assert carried_reach < 1.7 if width == 12.0 else carried_reach == kernels.CARRIED_REACH
-        carried = pos[:, 1] > 10.0
-        for above, mask in ((np.inf, np.zeros(params.n, np.bool_)), (20.0, carried)):
-            g = _grains(pos, vel * 10.0, radius, params)
-            nb = kernels.verlet_buffers(params.n, 200 * params.n)
-            k = kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.dt,
-                                        params.e_star, np.empty(params.n), np.empty(params.n), mask, above)
-            listed = _listed_pairs(nb, params.n)
-            assert len(listed) == k == len(set(listed))
-            if mask.any():
-                np.testing.assert_allclose(nb.reach[carried], carried_reach, rtol=1e-12)
-                assert nb.reach[~carried].max() <= 0.5 * params.fast_skin
-            rule = _pairs_within(g.x, g.z, radius, nb.reach, np.zeros(params.n), 0.0, params.width)
-            rigid = mask & (g.z > above)
-            expected = {(i, j) for i, j in rule if not (rigid[i] and rigid[j])}
-            assert set(listed) == expected
-            assert not mask.any() or len(rule) - len(expected) > 50  # the rigid pairs left out
+    params = PackingParams(n=300, width=12.0, gas_spacing=1.3)
+    pos, vel, radius = initial_gas(params, np.random.default_rng(4))
+    carried = pos[:, 1] > 10.0
+    lists = {}
+    for above, mask in ((np.inf, np.zeros(params.n, np.bool_)), (20.0, carried)):
+        g = _grains(pos, vel * 10.0, radius, params)
+        nb = kernels.verlet_buffers(params.n, 100 * params.n)
+        k = kernels.build_neighbors(g, nb, params.width, params.skin, params.fast_skin, params.dt, params.e_star,
+                                    np.empty(params.n), np.empty(params.n), mask, above)
+        lists[above] = [(i, j) for i in range(params.n) for j in nb.j[nb.start[i]:nb.start[i + 1]]]
+        assert len(lists[above]) == k
+    rigid = carried & (pos[:, 1] > 20.0)
+    kept = [(i, j) for i, j in lists[np.inf] if not (rigid[i] and rigid[j])]
+    assert lists[20.0] == kept
+    assert len(kept) < len(lists[np.inf]) - 50
 
 
 def test_leaving_the_rigid_feed_out_of_the_verlet_list_changes_no_force():

@@ -227,14 +227,13 @@ class KernelSettings(NamedTuple):
     feed_rigid_margin: float
     """Pairs of carried grains higher than this above the release level are left out of the
     Verlet list (they move rigidly; ``inf`` lists them all, as :func:`run` gives the same
-    trajectory either way; the engine passes ``0``: no pair of two carried grains)."""
+    trajectory either way)."""
     free_fall_frame: bool
     """Measure the reach of the grains that fall with the gas from a common free fall
     (:func:`build_neighbors`): the ``fall`` deposition, whose gas falls all at once."""
     relist: bool
-    """When a few particles have moved further than their reach, or the feed has released a grain
-    whose pairs with carried grains are not listed, re-list them alone (:func:`relist`) instead of
-    rebuilding the Verlet list."""
+    """When a few particles have moved further than their reach, re-list them alone
+    (:func:`relist`) instead of rebuilding the Verlet list."""
     fire: bool
     """The ``fire`` protocol: FIRE takes over once the deposit has settled."""
     settle_ke: float
@@ -320,13 +319,6 @@ at which no particle falls faster (``fall_end`` of :data:`KERNEL_STATE`)."""
 REACH_STEPS = 40
 """A fast particle's reach in the Verlet list is the distance it moves in this many steps at its
 speed at the rebuild, between ``skin / 2`` and ``fast_skin / 2`` (:func:`build_neighbors`)."""
-CARRIED_REACH = 3.0
-"""The reach of a grain the :class:`Feed` carries, in mean diameters (at most what the widest scan
-of cells allows, :func:`build_neighbors`).  The feed moves its grains rigidly: no pair of two of
-them is listed, and their pairs with the free grains hold until the feed has moved this far, a
-full build of the Verlet list once per this much of its travel (at the 40-step reach of a grain
-moving at the feed's speed, ~0.7 d at the paper's step, one every 40 steps).  Longer, a carried
-grain lists more free partners it cannot reach in time (docs/performance.md)."""
 
 
 FRAME_MARGIN = 3.0
@@ -537,8 +529,7 @@ def _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, ca
     and at most ``fast_skin / 2`` (shortened so that no scan wraps onto a column of cells twice).
     A falling gas otherwise triggers a rebuild every ``skin / 2`` of fall, however dilute it is;
     and a reach that grows with the speed spares the grains struck in the deposit, which move at a
-    few diameters per time unit, a scan as wide as that of a grain falling at thirty.  A carried
-    grain (``carried``) has the reach :data:`CARRIED_REACH`, as a fast one.
+    few diameters per time unit, a scan as wide as that of a grain falling at thirty.
 
     Cells have the size of the longest slow-pair cutoff, ``2 r_max + skin``, and are a counting
     sort: the members of each cell lie contiguously in *descending* index order, so the scan of
@@ -552,8 +543,8 @@ def _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, ca
 
     A pair of two grains of the :class:`Feed` (``carried``) that are both above ``carried_above``
     is not listed: the feed moves them rigidly, so they cannot touch while both are carried (the
-    stepping loop re-lists a released grain, :func:`relist`, or rebuilds the list before its next
-    force, :func:`run`).  Pass no carried grain for a plain list.
+    stepping loop rebuilds the list before either can be released, :func:`run`).  Pass no carried
+    grain for a plain list.
 
     The free-fall frame (``free_fall_frame``): a gas that falls all at once moves, grain for grain,
     with a common free fall, and two of its grains approach each other only at their gas
@@ -608,19 +599,11 @@ def _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, ca
             fast_reach = slow_reach
     fast_v2 = FALL_SPEED * FALL_SPEED
     span = REACH_STEPS * dt
-    # a carried grain: CARRIED_REACH, or as far as the widest scan that does not wrap allows
-    carried_reach = max(min(CARRIED_REACH, 0.5 * (k_max * cell - 2.0 * r_max)), slow_reach)
-    longest = fast_reach  # the longest reach a particle may have
     n_fast = 0
     for i in range(n):
         v2 = vx[i] * vx[i] + vz[i] * vz[i]
         reach[i] = slow_reach
-        if carried[i]:
-            reach[i] = carried_reach
-            longest = max(longest, carried_reach)
-            if carried_reach > slow_reach:
-                n_fast += 1
-        elif fast_reach > slow_reach and v2 > fast_v2:
+        if fast_reach > slow_reach and v2 > fast_v2:
             reach[i] = min(max(span * math.sqrt(v2), slow_reach), fast_reach)
             if reach[i] > slow_reach:
                 n_fast += 1
@@ -703,7 +686,7 @@ def _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, ca
         above[c] = cell_start[c + 1] - cell_start[c]
     nb.n_live[0] = n
     z_open = _top_of_open(z, carried, carried_above)
-    beyond = r_max + longest  # the longest reach (fast_reach >= slow_reach)
+    beyond = r_max + fast_reach  # the longest reach (fast_reach >= slow_reach)
     cap = nb.j.shape[0]
     k = 0
     for i in range(n):
@@ -925,9 +908,8 @@ def _list_tail_pair(nb, rl, i, j, shift, ri, rj, e_star):
 @numba.njit(cache=True, error_model="numpy")
 def relist(g, nb, cells, rl, over, n_over, x_ref, z_ref, dt, skin, width, e_star, frame_vz, frame_dz):
     """Re-list the particles ``over[:n_over]`` (ascending), which have moved further than their
-    reach or have just been released by the feed (whose pairs with the grains it still carries
-    are not listed), instead of rebuilding the whole Verlet list; returns ``False`` -- and a full
-    build is due -- if a buffer is full or a scan would be wider than the cells allow.
+    reach, instead of rebuilding the whole Verlet list; returns ``False`` -- and a full build is
+    due -- if a buffer is full or a scan would be wider than the cells allow.
 
     The list holds every pair closer than ``r_i + r_j + reach_i + reach_j`` (plus the free-fall
     frame's margin for a pair of the two frames, :func:`build_neighbors`) at the particles'
@@ -1342,68 +1324,27 @@ def shortest_collision(g, nb, inv_m, bound, horizon):
                     w = reduced_radius(r[i], r[j]) * inv_m_eff * inv_m_eff
                     if dv2 * (w * w) > q_max:
                         q_max = dv2 * (w * w)
-        q_max = max(q_max, _wall_q(g, inv_m, i, h2))
+        gap = zi - r[i]
+        if vzi < 0.0 and (gap <= 0.0 or gap * gap < h2 * vzi * vzi):
+            w = r[i] * inv_m[i] * inv_m[i]
+            if vzi * vzi * (w * w) > q_max:
+                q_max = vzi * vzi * (w * w)
     # the re-listed pairs (relist)
     tail = nb.start[x.shape[0]]
     for k in range(tail, tail + nb.n_tail[0]):
-        q_max = max(q_max, _impact_q(g, nb, inv_m, nb.i[k], nb.j[k], k, h2))
-    return q_max
-
-
-@numba.njit(inline="always")
-def _impact_q(g, nb, inv_m, a, b, k, h2):
-    """``Q`` of the pair ``(a, b)`` in slot ``k`` of ``nb`` (:func:`shortest_collision`), ``0`` if it
-    neither touches nor is closer than the horizon (squared: ``h2``) at its relative speed."""
-    x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius
-    dvx = vx[b] - vx[a]
-    dvz = vz[b] - vz[a]
-    dv2 = dvx * dvx + dvz * dvz
-    dx = x[b] + nb.shift[k] - x[a]
-    dz = z[b] - z[a]
-    gap = math.sqrt(dx * dx + dz * dz) - nb.sum_radii[k]
-    if gap <= 0.0 or gap * gap < h2 * dv2:
-        inv_m_eff = inv_m[a] + inv_m[b]
-        w = reduced_radius(r[a], r[b]) * inv_m_eff * inv_m_eff
-        return dv2 * (w * w)
-    return 0.0
-
-
-@numba.njit(inline="always")
-def _wall_q(g, inv_m, i, h2):
-    """``Q`` of grain ``i``'s impact on the wall (``R_eff = r``, ``m_eff = m``), ``0`` if it moves up
-    or is further than the horizon (squared: ``h2``) at its speed."""
-    vz = g.vz[i]
-    gap = g.z[i] - g.radius[i]
-    if vz < 0.0 and (gap <= 0.0 or gap * gap < h2 * vz * vz):
-        w = g.radius[i] * inv_m[i] * inv_m[i]
-        return vz * vz * (w * w)
-    return 0.0
-
-
-@numba.njit(cache=True, error_model="numpy")
-def relisted_collision(g, nb, rl, inv_m, relisted, n_relisted, horizon):
-    """The largest ``Q`` of :func:`shortest_collision` over the pairs of the particles
-    ``relisted[:n_relisted]`` alone -- their rows, the rows' pairs they are the partner of
-    (``rl.by_partner``, :class:`Relisting`) and their pairs after the rows -- and over their
-    impacts on the wall; ``0`` if none.  ``rl`` must be made since the last build (a re-listing
-    makes it)."""
-    n = g.x.shape[0]
-    h2 = horizon * horizon
-    q_max = 0.0
-    tail = nb.start[n]
-    for a in range(n_relisted):
-        p = relisted[a]
-        for k in range(nb.start[p], nb.start[p + 1]):
-            q_max = max(q_max, _impact_q(g, nb, inv_m, p, nb.j[k], k, h2))
-        for b in range(rl.by_partner_start[p], rl.by_partner_start[p + 1]):
-            k = rl.by_partner[b]
-            q_max = max(q_max, _impact_q(g, nb, inv_m, nb.i[k], p, k, h2))
-        t = rl.tail_head[p]
-        while t >= 0:
-            k = tail + t
-            q_max = max(q_max, _impact_q(g, nb, inv_m, nb.i[k], nb.j[k], k, h2))
-            t = rl.tail_next[2 * t] if nb.i[k] == p else rl.tail_next[2 * t + 1]
-        q_max = max(q_max, _wall_q(g, inv_m, p, h2))
+        a = nb.i[k]
+        b = nb.j[k]
+        dvx = vx[b] - vx[a]
+        dvz = vz[b] - vz[a]
+        dv2 = dvx * dvx + dvz * dvz
+        dx = x[b] + nb.shift[k] - x[a]
+        dz = z[b] - z[a]
+        gap = math.sqrt(dx * dx + dz * dz) - nb.sum_radii[k]
+        if gap <= 0.0 or gap * gap < h2 * dv2:
+            inv_m_eff = inv_m[a] + inv_m[b]
+            w = reduced_radius(r[a], r[b]) * inv_m_eff * inv_m_eff
+            if dv2 * (w * w) > q_max:
+                q_max = dv2 * (w * w)
     return q_max
 
 
@@ -1463,21 +1404,7 @@ def _adaptive_step(g, nb, s, st, inv_m, bound):
     """The MD step: ``1 / steps_per_collision`` of the shortest Hertz collision time of the
     impacts the Verlet list allows (:func:`shortest_collision`), capped at ``st.dt_static``, the
     cap from the stiffest contact present (:func:`_static_step`)."""
-    return _step_of(s, st, shortest_collision(g, nb, inv_m, bound, 2.0 * IMPACT_EVERY * st.dt_static))
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _relisted_step(g, nb, rl, s, st, inv_m, relisted, n_relisted):
-    """The MD step from the impacts of the re-listed particles ``relisted[:n_relisted]`` alone
-    (:func:`relisted_collision`), capped as :func:`_adaptive_step`."""
-    return _step_of(s, st, relisted_collision(g, nb, rl, inv_m, relisted, n_relisted,
-                                              2.0 * IMPACT_EVERY * st.dt_static))
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _step_of(s, st, q_max):
-    """The adaptive step of the impact ``q_max`` (:func:`shortest_collision`; ``0``: none), capped
-    at ``st.dt_static``."""
+    q_max = shortest_collision(g, nb, inv_m, bound, 2.0 * IMPACT_EVERY * st.dt_static)
     if q_max <= 0.0:
         return st.dt_static
     dt = s.collision_step_unit * math.pow(q_max, -0.1)
@@ -1531,23 +1458,17 @@ def _release(i, g, feed, s, st):
 def _rigid_above(st, s):
     """The height above which pairs of carried grains are left out of the Verlet list:
     ``feed_rigid_margin`` above the release level (none while nothing is carried).  Until the next
-    rebuild a grain moves at most its reach (:func:`_longest_reach`), so a grain that was above
-    that height at the build is released either when struck or once the level has risen to within
-    that reach of it: :func:`_was_rigid` tells, and the released grain is re-listed, or the list
-    rebuilt, before its next force."""
+    rebuild a grain moves at most ``fast_skin / 2``, so a grain that was above that height at the
+    build is released either when struck or once the level has risen to within ``fast_skin / 2``
+    of it: :func:`_was_rigid` tells, and the list is rebuilt before the released grain's next
+    force."""
     return st.release_level + s.feed_rigid_margin if st.carried > 0 else np.inf
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _longest_reach(s):
-    """No particle's reach in the Verlet list is longer (:func:`build_neighbors`)."""
-    return max(0.5 * s.fast_skin, CARRIED_REACH)
 
 
 @numba.njit(cache=True, error_model="numpy")
 def _was_rigid(z, carried_above, s):
     """Whether a grain now at height ``z`` may have been above ``carried_above`` at the last build."""
-    return z + _longest_reach(s) > carried_above
+    return z + 0.5 * s.fast_skin > carried_above
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -1621,10 +1542,9 @@ def _frozen_from(g, nb, carried, carried_above, release_level, s):
     everything else to be touched or released before the next rebuild; sets ``nb.n_live`` and
     returns the smallest reach among the frozen grains (``inf`` if none).
 
-    A frozen grain is above ``max(carried_above, release_level, z_open + r_max + h + max(r_max,
-    feed_height)) + h``, ``h`` the longest reach (:func:`_longest_reach`) and ``z_open`` the top
-    centre of the grains that are not rigidly carried (:func:`_top_of_open`): so it is skipped by
-    the build (no partner), and
+    A frozen grain is above ``max(carried_above, release_level, z_open + r_max + fast_skin / 2 +
+    max(r_max, feed_height)) + fast_skin / 2``, ``z_open`` being the top centre of the grains that
+    are not rigidly carried (:func:`_top_of_open`): so it is skipped by the build (no partner), and
     until the next rebuild -- which comes once the feed has moved a frozen grain further than its
     reach -- it stays above the top of every free grain plus ``feed_height``, the highest the
     release level can reach."""
@@ -1634,7 +1554,7 @@ def _frozen_from(g, nb, carried, carried_above, release_level, s):
     for i in range(n):
         if r[i] > r_max:
             r_max = r[i]
-    far = _longest_reach(s)
+    far = 0.5 * s.fast_skin  # no particle's reach is longer
     freeze_above = max(carried_above, release_level,
                        _top_of_open(z, carried, carried_above) + r_max + far + max(r_max, s.feed_height)) + far
     n_live = n
@@ -1646,20 +1566,6 @@ def _frozen_from(g, nb, carried, carried_above, release_level, s):
         if nb.reach[i] < reach:
             reach = nb.reach[i]
     return reach
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _insert_sorted(over, n_over, i):
-    """Insert ``i`` into the ascending ``over[:n_over]``, if it has room (:data:`RELIST_MAX`); returns
-    the new count, which exceeds the room if it had none."""
-    if n_over >= over.shape[0]:
-        return n_over + 1
-    a = n_over
-    while a > 0 and over[a - 1] > i:
-        over[a] = over[a - 1]
-        a -= 1
-    over[a] = i
-    return n_over + 1
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -1773,7 +1679,6 @@ def run(g, nb, s, state, feed):
             fz[i] = 0.0
     dt = st.dt
     alpha = st.alpha
-    n_over = 0  # the particles beyond their reach in a step (over[:n_over])
     status = _STEP_CAP
     while st.steps < s.max_steps:
         if mid_step:  # resuming after an overflow: the half kick and drift of this step are done
@@ -1787,14 +1692,12 @@ def run(g, nb, s, state, feed):
                     fresh_list = False
                     relisted = False
                 elif relisted:
-                    # a re-listed grain moves faster than its reach allowed (or was just released),
-                    # and its pairs, new or not, may hold a nearer impact: the step is set again
-                    # from the re-listed grains' pairs, old and new, but only shortened, so that it
-                    # lengthens on the IMPACT_EVERY schedule and at full builds only (lengthened at
-                    # every re-listing, it moved the fall's <n_c + n_b> by +0.004, 3.5 sigma of 600
-                    # packings; from the new pairs alone, a crystal's fall blew up).  The other
-                    # pairs are as the schedule left them, as in a step without a re-listing.
-                    dt = min(dt, _relisted_step(g, nb, rl, s, st, inv_m, over, n_over))
+                    # a re-listed grain moves faster than its reach allowed, and its pairs, new or
+                    # not, may hold a nearer impact: the step is set again, but only shortened,
+                    # so that it lengthens on the IMPACT_EVERY schedule and at full builds only
+                    # (lengthened at every re-listing, it moved the fall's <n_c + n_b> by +0.004,
+                    # 3.5 sigma of 600 packings; from the new pairs alone, a crystal's fall blew up)
+                    dt = min(dt, _adaptive_step(g, nb, s, st, inv_m, bound))
                     relisted = False
             # --- velocity Verlet: half kick, drift ---
             need = released_rigid  # the list must not miss a struck grain's carried partners
@@ -1870,12 +1773,7 @@ def run(g, nb, s, state, feed):
                         if z[i] < st.release_level:
                             _release(i, g, feed, s, st)
                             if _was_rigid(z[i], carried_above, s):
-                                # its pairs with the grains still carried are not listed: it is
-                                # re-listed with the grains beyond their reach, or the list rebuilt
-                                if s.relist and not need:
-                                    n_over = _insert_sorted(over, n_over, i)
-                                else:
-                                    need = True
+                                need = True
                         elif bottom_up:
                             break  # every carried grain above i is higher
                     i += 1
