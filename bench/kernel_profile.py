@@ -78,23 +78,22 @@ EDITS = [
     ('    ("stop", np.int64),\n])',
      '    ("stop", np.int64),\n' + "".join(f'    ("t_{k}", np.int64),\n' for k in PARTS + COUNTERS) + "])"),
     # the build's own parts go into slots 1.. of the Verlet list's n_tail (only slot 0 is read)
-    ("np.array([0.0, np.inf]),\n                      np.zeros(1, np.int64), np.zeros(n, np.uint32)",
-     "np.array([0.0, np.inf]),\n                      np.zeros(16, np.int64), np.zeros(n, np.uint32)"),
+    ("np.array([0.0, np.inf]),\n                      np.zeros(1, np.int64))",
+     "np.array([0.0, np.inf]),\n                      np.zeros(16, np.int64))"),
     ("    x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius\n    reach = nb.reach\n    n = x.shape[0]\n    r_max = 0.0\n",
      "    _tb = _clock()\n    x, z, vx, vz, r = g.x, g.z, g.vx, g.vz, g.radius\n    reach = nb.reach\n    n = x.shape[0]\n"
      "    r_max = 0.0\n"),
     # the force call's own parts (gather, contact law, sums) into slots 10-12 of the list's n_tail
     # (the contact list's too: its slots are added to the Verlet list's on return)
-    ("nb.in_frame, np.array([0.0, np.inf]), np.zeros(1, np.int64), np.zeros(n, np.uint32)",
-     "nb.in_frame, np.array([0.0, np.inf]), np.zeros(16, np.int64), np.zeros(n, np.uint32)"),
+    ("nb.in_frame, np.array([0.0, np.inf]), np.zeros(1, np.int64))",
+     "nb.in_frame, np.array([0.0, np.inf]), np.zeros(16, np.int64))"),
     ("    w = nb.work\n    _pair_separations(", "    w = nb.work\n    _tf = _clock()\n    _pair_separations("),
     ("    _pair_forces(w[0], w[1], w[2]", "    _tg = _clock()\n    nb.n_tail[10] += _tg - _tf\n    _pair_forces(w[0], w[1], w[2]"),
-    ("    n_live = nb.n_live[0]\n    n_involved = nb.n_involved[0]\n",
-     "    _tf = _clock()\n    nb.n_tail[11] += _tf - _tg\n    n_live = nb.n_live[0]\n    n_involved = nb.n_involved[0]\n"),
+    ("    _sum_pair_forces(g.z,", "    _tf = _clock()\n    nb.n_tail[11] += _tf - _tg\n    _sum_pair_forces(g.z,"),
     ("        _sum_tail_forces(nb.start[g.x.shape[0]], nb.n_tail[0], nb.i, nb.j, w[3], w[4], fx, fz)\n",
      "        _sum_tail_forces(nb.start[g.x.shape[0]], nb.n_tail[0], nb.i, nb.j, w[3], w[4], fx, fz)\n"
      "    nb.n_tail[12] += _clock() - _tf\n"),
-    ("    nb.n_tail[0] = 0\n    nb.n_involved[0] = -1", "    prof = nb.n_tail.copy()\n    nb.n_tail[0] = 0\n    nb.n_involved[0] = -1"),
+    ("    nb.n_tail[0] = 0\n    # above[c]", "    prof = nb.n_tail.copy()\n    nb.n_tail[0] = 0\n    # above[c]"),
     ("    for i in range(n):\n        nb.start[i] = k\n        above[cz[i] * ncx + cx[i]] -= np.uint64(1)\n",
      "    prof[1] += _clock() - _tb\n    _tp = _clock()\n    cat = 0\n    for i in range(n):\n        _tq = _clock()\n"
      "        prof[2 + cat] += _tq - _tp\n        _tp = _tq\n        nb.start[i] = k\n"
@@ -102,9 +101,8 @@ EDITS = [
     ("        if in_frame[i] != 0.0:\n            # falling with the gas",
      "        cat = 2 if in_frame[i] != 0.0 else (1 if fast_i else 0)\n        prof[6 + cat] += 1\n"
      "        if in_frame[i] != 0.0:\n            # falling with the gas"),
-    ("    nb.start[n] = k\n    list_involved(nb)\n    return k, cells",
-     "    prof[2 + cat] += _clock() - _tp\n    nb.n_tail[1:] = prof[1:]\n    nb.start[n] = k\n    list_involved(nb)\n"
-     "    return k, cells"),
+    ("    nb.start[n] = k\n    return k, cells",
+     "    prof[2 + cat] += _clock() - _tp\n    nb.n_tail[1:] = prof[1:]\n    nb.start[n] = k\n    return k, cells"),
     # the stepping loop
     ("    status = _STEP_CAP\n    while st.steps < s.max_steps:\n",
      "    status = _STEP_CAP\n    _tt = _clock()\n    while st.steps < s.max_steps:\n"),

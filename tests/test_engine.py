@@ -601,15 +601,29 @@ def test_the_random_gas_fills_its_box_without_overlaps_at_the_lattice_density():
     assert abs(np.sum(units.mass_of_radius(r) * vel[:, 0])) < 1e-9
 
 
-def _plain_forces(g, nb, a, a_floor):
-    """The forces of one plain loop over the rows of the Verlet list ``nb`` below ``nb.n_live``
-    (written here in Python) that skips the pairs that do not touch, summed in the list's order;
-    and how many pairs touch and how many of those the clipping at zero left without a force."""
-    n = g.x.size
+@pytest.mark.parametrize("damped", [True, False])
+def test_the_vectorised_force_loop_is_the_contact_law_summed_in_the_order_of_the_list(damped):
+    """:func:`granstat.kernels.forces` gathers the overlapping pairs and evaluates the contact law
+    four at a time; the forces must be, to the bit, those of one plain loop over the Verlet list
+    (written here in Python) that skips the pairs that do not touch, on a compressed, moving pile
+    with overlaps of every size, pairs that separate fast enough for the damped force to vanish,
+    and grains on the floor.  Without damping (FIRE, the static measures) the loop does not read
+    the velocities, and must still give the bits of the full law with ``A = 0``."""
+    from granstat import kernels
+
+    params = PackingParams(n=300, width=12.0, floor_damping=0.5)
+    rng = np.random.default_rng(8)
+    radius = rng.uniform(params.r_min, params.r_max, params.n)
+    pos = np.column_stack([rng.uniform(0, 12.0, params.n), rng.uniform(0.3, 0.3 + params.n * 0.75 / 12.0, params.n)])
+    vel = rng.normal(0.0, 2.0, (params.n, 2))
+    g, nb = _verlet(pos, vel, radius, params, capacity=100)
+    a, a_floor = (params.damping_time, params.floor_damping * params.damping_time) if damped else (0.0, 0.0)
+    fx, fz = np.zeros(params.n), np.zeros(params.n)
+    kernels.forces(g, nb, a, a_floor, fx, fz)
     x, z, vx, vz = (v.tolist() for v in (g.x, g.z, g.vx, g.vz))
-    ref_x, ref_z = [0.0] * n, [0.0] * n
+    ref_x, ref_z = [0.0] * params.n, [0.0] * params.n
     touching = clipped = 0
-    for i in range(int(nb.n_live[0])):
+    for i in range(params.n):
         fxi, fzi = 0.0, -float(g.mass[i]) * units.GRAVITY
         for k in range(int(nb.start[i]), int(nb.start[i + 1])):
             j, s, kn = int(nb.j[k]), float(nb.sum_radii[k]), float(nb.kn[k])
@@ -640,78 +654,10 @@ def _plain_forces(g, nb, a, a_floor):
                 fxi -= kw * math.sqrt(delta) * a_floor * vx[i]
         ref_x[i] += fxi
         ref_z[i] += fzi
-    return np.array(ref_x), np.array(ref_z), touching, clipped
-
-
-@pytest.mark.parametrize("damped", [True, False])
-def test_the_vectorised_force_loop_is_the_contact_law_summed_in_the_order_of_the_list(damped):
-    """:func:`granstat.kernels.forces` gathers the overlapping pairs and evaluates the contact law
-    four at a time; the forces must be, to the bit, those of one plain loop over the Verlet list
-    (written here in Python) that skips the pairs that do not touch, on a compressed, moving pile
-    with overlaps of every size, pairs that separate fast enough for the damped force to vanish,
-    and grains on the floor.  Without damping (FIRE, the static measures) the loop does not read
-    the velocities, and must still give the bits of the full law with ``A = 0``."""
-    from granstat import kernels
-
-    params = PackingParams(n=300, width=12.0, floor_damping=0.5)
-    rng = np.random.default_rng(8)
-    radius = rng.uniform(params.r_min, params.r_max, params.n)
-    pos = np.column_stack([rng.uniform(0, 12.0, params.n), rng.uniform(0.3, 0.3 + params.n * 0.75 / 12.0, params.n)])
-    vel = rng.normal(0.0, 2.0, (params.n, 2))
-    g, nb = _verlet(pos, vel, radius, params, capacity=100)
-    a, a_floor = (params.damping_time, params.floor_damping * params.damping_time) if damped else (0.0, 0.0)
-    fx, fz = np.zeros(params.n), np.zeros(params.n)
-    kernels.forces(g, nb, a, a_floor, fx, fz)
-    ref_x, ref_z, touching, clipped = _plain_forces(g, nb, a, a_floor)
     assert touching > 300 and (clipped > 10 if damped else clipped == 0) and int(nb.start[-1]) > touching + 100
     assert (g.z < g.radius).sum() >= 3
-    assert nb.n_involved[0] == -1, "a pile: the loop over every row"
     np.testing.assert_array_equal(fx, ref_x)
     np.testing.assert_array_equal(fz, ref_z)
-
-
-@pytest.mark.parametrize("frozen", [0, 40])
-def test_the_force_sums_over_the_involved_particles_alone_give_the_bits_of_every_row(frozen):
-    """In a dilute gas few particles have a pair, and :func:`granstat.kernels.forces` sums over
-    those alone (``VerletList.involved``); the rest get gravity and the floor's force in a pass of
-    their own.  On a gas of small clusters in the air and on the floor, moving, with grains alone
-    on the floor too, the forces must be to the bit those of the plain loop over every row, with
-    or without particles frozen above ``n_live`` (whose rows are not summed, but who are the
-    partners of rows that are), and ``involved`` exactly the particles with a pair."""
-    from granstat import kernels
-
-    params = PackingParams(n=400, width=40.0, floor_damping=0.5)
-    rng = np.random.default_rng(21)
-    radius = rng.uniform(params.r_min, params.r_max, params.n)
-    # 40 clusters of three (touching or nearly), the rest alone, a tenth of each on the floor
-    centres = np.column_stack([rng.uniform(0, 40.0, 40), rng.uniform(0.5, 60.0, 40)])
-    centres[:4, 1] = 0.45
-    cluster = centres[:, None, :] + rng.normal(0.0, 0.35, (40, 3, 2))
-    alone = np.column_stack([(np.arange(params.n - 120) * 0.37) % 40.0, 2.0 + 3.0 * np.arange(params.n - 120)])
-    alone[:20, 1] = radius[:20] * 0.97
-    # the clusters last, so that the frozen range splits one: pairs of a live and a frozen grain
-    pos = np.concatenate([alone, cluster.reshape(-1, 2)])
-    pos[:, 1] = np.maximum(pos[:, 1], 0.3)
-    vel = rng.normal(0.0, 2.0, (params.n, 2))
-    g, nb = _verlet(pos, vel, radius, params)
-    nb.n_live[0] = params.n - frozen
-    live = np.arange(params.n) < params.n - frozen
-    i_of = np.repeat(np.arange(params.n), np.diff(nb.start.astype(np.int64)))
-    j_of = nb.j[: int(nb.start[-1])].astype(np.int64)
-    assert not frozen or np.any(live[i_of] & ~live[j_of]), "a live row with a frozen partner"
-    has_pair = np.zeros(params.n, bool)
-    has_pair[i_of] = True
-    has_pair[j_of] = True
-    k = int(nb.n_involved[0])
-    assert 0 < k < kernels.SPARSE_FORCES * (params.n - frozen), "the sums over the involved alone"
-    np.testing.assert_array_equal(nb.involved[:k], np.flatnonzero(has_pair))
-    for a, a_floor in ((0.0, 0.0), (params.damping_time, params.floor_damping * params.damping_time)):
-        fx, fz = np.zeros(params.n), np.zeros(params.n)
-        kernels.forces(g, nb, a, a_floor, fx, fz)
-        ref_x, ref_z, touching, _ = _plain_forces(g, nb, a, a_floor)
-        assert touching > 20 and np.count_nonzero(g.z[: params.n - frozen] < g.radius[: params.n - frozen]) >= 10
-        np.testing.assert_array_equal(fx, ref_x)
-        np.testing.assert_array_equal(fz, ref_z)
 
 
 @pytest.mark.parametrize("width", [24.0, 9.0])

@@ -168,12 +168,6 @@ class VerletList(NamedTuple):
     n_tail: np.ndarray
     """Shape (1,): the pairs listed after the rows, ``i[k], j[k]`` for ``start[N] <= k <
     start[N] + n_tail[0]`` (:func:`relist`; zero after a build)."""
-    involved: np.ndarray
-    """Per particle (``uint32``, length N): its first ``n_involved[0]`` entries are, in ascending
-    order, the particles that have a pair in the rows, as ``i`` or as ``j`` (:func:`forces`)."""
-    n_involved: np.ndarray
-    """Shape (1,): how many entries of ``involved`` are set, or ``-1`` if they are not up to date
-    (:func:`list_involved`, called by whatever writes the rows)."""
 
 
 class Feed(NamedTuple):
@@ -315,7 +309,7 @@ def verlet_buffers(n: int, capacity: int) -> VerletList:
     return VerletList(np.zeros(n + 1, np.uint64), np.zeros(capacity, np.uint32), np.zeros(capacity),
                       np.zeros(capacity), np.zeros(capacity), np.zeros(n), np.zeros(capacity, np.uint32),
                       np.zeros((5, capacity)), np.full(1, n, np.int64), np.zeros(n), np.array([0.0, np.inf]),
-                      np.zeros(1, np.int64), np.zeros(n, np.uint32), np.full(1, -1, np.int64))
+                      np.zeros(1, np.int64))
 
 
 FALL_SPEED = math.sqrt(2.0 * units.GRAVITY)
@@ -685,7 +679,6 @@ def _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, ca
     cells = Cells(cell_start, members, cx, cz,
                   np.array([z_lo, cell, cw, ncx, ncz, r_max, fast_reach, k_max, h_max, frame_reach]), frame_rows)
     nb.n_tail[0] = 0
-    nb.n_involved[0] = -1  # until the rows are done (an overflow leaves them unfinished)
     # above[c]: how many members of cell c have an index above the particle being scanned (the
     # first ones: a cell lists its members in descending order), kept as i rises
     above = np.empty(ncell, dtype=np.uint64)
@@ -826,7 +819,6 @@ def _build_neighbors(g, nb, width, skin, fast_skin, dt, e_star, x_ref, z_ref, ca
                         _list_pair(nb, k, i, j, shift, ri, r[j], e_star)
                         k += 1
     nb.start[n] = k
-    list_involved(nb)
     return k, cells
 
 
@@ -1076,8 +1068,7 @@ def contact_buffers(nb):
     cap = nb.j.shape[0]
     return VerletList(np.zeros(n + 1, np.uint64), np.zeros(cap, np.uint32), np.zeros(cap), np.zeros(cap),
                       np.zeros(cap), np.zeros(n), np.zeros(cap, np.uint32), nb.work, np.full(1, n, np.int64),
-                      nb.in_frame, np.array([0.0, np.inf]), np.zeros(1, np.int64), np.zeros(n, np.uint32),
-                      np.full(1, -1, np.int64))
+                      nb.in_frame, np.array([0.0, np.inf]), np.zeros(1, np.int64))
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -1136,7 +1127,6 @@ def contact_list(g, nb, near, dt, x_near, z_near, near2, frame_vz=0.0):
                 k += 1
     near.start[n] = k
     near.n_live[0] = nb.n_live[0]
-    list_involved(near)
     # the re-listed pairs after the rows (relist), also in their order
     tail = nb.start[n]
     for a in range(tail, tail + nb.n_tail[0]):
@@ -1188,23 +1178,13 @@ def forces(g, nb, a_damp, a_floor, fx, fz):
     Verlet list (:func:`_sum_pair_forces`).  Each force is the same expression as in a single
     branchy loop and is summed in the same order, so the trajectory is the same to the bit; a pair
     that does not touch adds ``+0.0``, which changes no sum.
-
-    While few particles have a pair in the rows (a dilute gas, on the contact list), the sums run
-    over those alone (:func:`_sum_involved_pair_forces`, the same bits): the loop over every particle's
-    row, short or empty, costs more than the contact law of a dilute gas's few pairs.
     """
     npairs = nb.start[g.x.shape[0]] + nb.n_tail[0]
     w = nb.work
     _pair_separations(g.x, g.z, g.vx, g.vz, nb.i, nb.j, nb.shift, npairs, w[0], w[1], w[2], a_damp != 0.0)
     _pair_forces(w[0], w[1], w[2], nb.sum_radii, nb.kn, a_damp, npairs, w[3], w[4])
-    n_live = nb.n_live[0]
-    n_involved = nb.n_involved[0]
-    if 0 <= n_involved < SPARSE_FORCES * n_live:
-        _sum_involved_pair_forces(g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.j, w[3], w[4], a_damp,
-                                  a_floor, n_live, nb.involved, n_involved, fx, fz)
-    else:
-        _sum_pair_forces(g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.j, w[3], w[4], a_damp, a_floor,
-                         n_live, fx, fz)
+    _sum_pair_forces(g.z, g.vx, g.vz, g.radius, g.mass, g.kn_wall, nb.start, nb.j, w[3], w[4], a_damp, a_floor,
+                     nb.n_live[0], fx, fz)
     if nb.n_tail[0] > 0:
         _sum_tail_forces(nb.start[g.x.shape[0]], nb.n_tail[0], nb.i, nb.j, w[3], w[4], fx, fz)
 
@@ -1255,26 +1235,6 @@ def _pair_forces(dx, dz, approach, sum_radii, kn, a_damp, npairs, fxk, fzk):
         fzk[k] = f * dzk
 
 
-SPARSE_FORCES = 0.5
-"""The force sums run over the particles with a pair only (:func:`_sum_involved_pair_forces`) while
-they are fewer than this fraction of the live particles."""
-
-
-@numba.njit(inline="always")
-def _floor_force(delta, kn_wall, vx, vz, a_damp, a_floor, fxi, fzi):
-    """``(fxi, fzi)`` plus the floor's force on a particle of overlap ``delta = r - z`` with it,
-    the floor's Hertz prefactor ``kn_wall`` and velocity ``(vx, vz)``: the normal force, clipped at
-    zero, and the tangential damping.  (Scalars only: a helper taking the arrays pays their
-    reference counts at every call.)"""
-    if delta > 0.0:
-        fn = kn_wall * math.sqrt(delta) * (delta - a_damp * vz)
-        if fn > 0.0:
-            fzi += fn
-        if a_floor > 0.0:
-            fxi -= kn_wall * math.sqrt(delta) * a_floor * vx
-    return fxi, fzi
-
-
 @numba.njit(cache=True, error_model="numpy")
 def _sum_pair_forces(z, vx, vz, r, m, kn_wall, start, pj, fxk, fzk, a_damp, a_floor, n_live, fx, fz):
     """The pair forces summed per particle in the order of the Verlet list (which fixes the
@@ -1291,75 +1251,15 @@ def _sum_pair_forces(z, vx, vz, r, m, kn_wall, start, pj, fxk, fzk, a_damp, a_fl
             fzi -= fzk[k]
             fx[j] += fxk[k]
             fz[j] += fzk[k]
-        fxi, fzi = _floor_force(r[i] - z[i], kn_wall[i], vx[i], vz[i], a_damp, a_floor, fxi, fzi)
-        fx[i] += fxi
-        fz[i] += fzi
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _sum_involved_pair_forces(z, vx, vz, r, m, kn_wall, start, pj, fxk, fzk, a_damp, a_floor, n_live, involved,
-                              n_involved, fx, fz):
-    """:func:`_sum_pair_forces` over the rows of the ``involved`` particles alone (the first
-    ``n_involved``, ascending: every particle with a pair in the rows, as ``i`` or ``j``).  Any
-    other particle gets what the loop over every row gives it, ``0.0`` plus its gravity and floor
-    force, in a pass without rows (it vectorises), and the involved ones are summed in the same
-    order as there: the same bits.  (The row's loop is written out in both: one loop taking its
-    rows from an index array, or the arrays through a helper, makes a pile's sums 20 % slower.)"""
-    for i in range(n_live):
-        # _floor_force without branches (selects: it vectorises), on 0.0 and the gravity
         delta = r[i] - z[i]
-        on_floor = delta > 0.0
-        root = math.sqrt(max(delta, 0.0))
-        fn = kn_wall[i] * root * (delta - a_damp * vz[i])
-        fzi = -m[i] * _GRAVITY
-        fzi = fzi + fn if on_floor and fn > 0.0 else fzi
-        fxi = 0.0 - kn_wall[i] * root * a_floor * vx[i] if on_floor and a_floor > 0.0 else 0.0
-        fx[i] = 0.0 + fxi
-        fz[i] = 0.0 + fzi
-    for i in range(n_live, z.shape[0]):
-        fx[i] = 0.0
-        fz[i] = 0.0
-    for a in range(n_involved):
-        fx[involved[a]] = 0.0
-        fz[involved[a]] = 0.0
-    for a in range(n_involved):
-        i = involved[a]
-        if i >= n_live:
-            continue  # a frozen particle: its row is not summed
-        fxi = 0.0
-        fzi = -m[i] * _GRAVITY
-        for k in range(start[i], start[i + 1]):
-            j = pj[k]
-            fxi -= fxk[k]
-            fzi -= fzk[k]
-            fx[j] += fxk[k]
-            fz[j] += fzk[k]
-        fxi, fzi = _floor_force(r[i] - z[i], kn_wall[i], vx[i], vz[i], a_damp, a_floor, fxi, fzi)
+        if delta > 0.0:
+            fn = kn_wall[i] * math.sqrt(delta) * (delta - a_damp * vz[i])
+            if fn > 0.0:
+                fzi += fn
+            if a_floor > 0.0:
+                fxi -= kn_wall[i] * math.sqrt(delta) * a_floor * vx[i]
         fx[i] += fxi
         fz[i] += fzi
-
-
-@numba.njit(cache=True, error_model="numpy")
-def list_involved(nb):
-    """Set ``nb.involved`` and ``nb.n_involved`` (:class:`VerletList`) from the rows of ``nb``: the
-    particles with a pair as ``i`` or as ``j``, ascending.  Not worth it (``n_involved = -1``) if
-    the rows hold so many pairs that :func:`forces` would not use it."""
-    n = nb.reach.shape[0]
-    npairs = nb.start[n]
-    if npairs > 2.0 * SPARSE_FORCES * n:
-        nb.n_involved[0] = -1  # even two pairs a particle would involve too many
-        return
-    inv = nb.involved
-    for i in range(n):
-        inv[i] = np.uint32(nb.start[i + 1] > nb.start[i])
-    for k in range(npairs):
-        inv[nb.j[k]] = np.uint32(1)
-    c = 0
-    for i in range(n):
-        mark = inv[i]  # read before the slot c <= i is written
-        inv[c] = np.uint32(i)
-        c += mark
-    nb.n_involved[0] = c
 
 
 @numba.njit(cache=True, error_model="numpy")
