@@ -86,6 +86,13 @@ def lammps_throughput(lmp: str, params: PackingParams, state, steps: int = THROU
     """Particle-steps/s of LAMMPS from the same state, with the same physics and step, minus its start-up
     (measured with a 0-step run) unless ``subtract_start_up`` is false (as :data:`LAMMPS_REFERENCE` was
     measured)."""
+    return len(state[2]) * steps / lammps_seconds(lmp, params, state, steps, subtract_start_up)
+
+
+def lammps_seconds(lmp: str, params: PackingParams, state, steps: int, subtract_start_up: bool = True) -> float:
+    """Wall time of ``steps`` steps of LAMMPS from ``state = (position, velocity, radius)`` with the
+    physics and step of ``params`` (granstat.lammps.deck_header), minus its start-up (a 0-step run)
+    unless ``subtract_start_up`` is false."""
     pos, vel, r = state
     with tempfile.TemporaryDirectory() as tmp:
         write_data(Path(tmp) / "state.data", pos, vel, r, params, "granstat benchmark state")
@@ -99,8 +106,7 @@ def lammps_throughput(lmp: str, params: PackingParams, state, steps: int = THROU
             return time.perf_counter() - t0
 
         start_up = run(0) if subtract_start_up else 0.0
-        elapsed = run(steps) - start_up
-    return len(r) * steps / elapsed
+        return run(steps) - start_up
 
 
 def lammps_executable() -> str | None:
