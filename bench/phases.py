@@ -3,7 +3,7 @@
 ``bench/engine.py`` times the falling gas (the paper system's first 20000 steps of the ``fall``
 deposition at its fixed step) as a whole.  Its parts cost the two engines differently: first a
 dilute gas falling from rest with hardly a contact, then the rain onto a growing deposit, then
-the deposit struck by the last of it.  This script runs granstat once through the 20000 steps,
+the deposit struck by the last of it.  This script runs granstat through the 20000 steps once,
 keeps the state at the start of each of ``PARTS`` equal parts, and times both engines on each part
 from that state -- LAMMPS with the same force law, floor, step and skin
 (granstat.lammps.deck_header), minus its start-up -- ``REPEATS`` times, each granstat run next to a
@@ -13,8 +13,8 @@ part with lists of its own, as it starts the whole.
 Prints, per part: its steps, the wall time per step of both engines (medians), the median over
 the pairs of their ratio (LAMMPS over granstat: how many times faster granstat runs that part),
 and the state at the part's start: the highest grain (diameters above the floor) and the fastest
-fall (diameters per unit of time, ``sqrt(d / g)``).  The last line weighs the parts by LAMMPS'
-time, as the ratio of the whole is.
+fall (diameters per unit of time, ``sqrt(d / g)``).  The last line is the ratio of the summed
+times, as that of the whole is (the parts' ratios weighted by granstat's time in each).
 
 Usage: python bench/phases.py [PARTS] [REPEATS]   (4 and 5 by default; PARTS must divide 20000)
 Needs LAMMPS (Debian package ``lammps``).
@@ -53,6 +53,7 @@ def main() -> None:
         raise SystemExit(f"{WHO}: LAMMPS is not installed (apt-get install lammps): nothing to compare with")
     fall, pos, vel, r = falling_gas(engine, paper_params(engine))
     steps = THROUGHPUT_STEPS // parts
+    engine.simulate(pos, vel, r, fall, 10)  # compiled and warm, whatever PARTS
     starts = [(pos, vel)]
     for _ in range(parts - 1):
         starts.append(engine.simulate(*starts[-1], r, fall, steps))
