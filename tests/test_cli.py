@@ -122,6 +122,7 @@ BAD_INPUTS = [
     ("wall-forces", ["{inp}/two_columns.csv", "--column", "force", "--json", "{inp}/existing.json"], "exists"),
     ("wall-forces", ["{inp}/two_columns.csv", "--bin-width", "0"], "--bin-width"),
     ("wall-forces", ["{inp}/two_columns.csv", "--decimal", ";"], "--decimal"),
+    ("wall-forces", ["{inp}/two_columns.csv", "--column", "force", "--bootstrap", "1"], "--bootstrap"),
     # compare-runs
     ("compare-runs", ["{inp}/bad_run", "{inp}/bad_run"], "paper_comparison.csv"),
     ("compare-runs", ["{inp}/cols_run", "{inp}/cols_run"], "missing columns"),
@@ -395,17 +396,19 @@ def test_wall_forces_reads_headerless_and_decimal_comma_files(tmp_path):
     forces = 1.0 + rng.gamma(2.0, 1.0, 2000)
     plain = tmp_path / "plain.csv"
     plain.write_text("\n".join(f"{f:.6f}" for f in forces) + "\n")
-    res = granstat("wall-forces", plain, check_rc=None)
+    # ten resamples for the errors (the default, 200, takes ~15 s a call): what is read is under test
+    res = granstat("wall-forces", plain, "--bootstrap", "10", check_rc=None)
     assert "2000 forces from column '0' (no header row" in res.stderr  # the first force is not lost
+    assert "spread over 10 bootstrap resamples" in res.stdout
     comma = tmp_path / "comma.csv"
     comma.write_text("id;F\n" + "\n".join(f"{i};{f:.6f}".replace(".", ",") for i, f in enumerate(forces)) + "\n")
-    res2 = granstat("wall-forces", comma, "--sep", ";", "--decimal", ",", "--column", "F",
+    res2 = granstat("wall-forces", comma, "--sep", ";", "--decimal", ",", "--column", "F", "--bootstrap", "10",
                     "--json", tmp_path / "e.json")
     assert "2000 forces from column 'F' (header row" in res2.stderr
     import json
 
     est = json.loads((tmp_path / "e.json").read_text())
-    assert est["samples"] == 2000 and est["column"] == "F"
+    assert est["samples"] == 2000 and est["column"] == "F" and est["bootstrap"] == 10
     assert res.stdout == res2.stdout  # the same forces give the same estimate
 
 

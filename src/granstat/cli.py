@@ -335,7 +335,7 @@ def _cmd_wall_forces(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     try:
         est = estimate_from_wall_forces(sample.forces, bin_width=args.bin_width, tail_min=args.tail_min,
-                                        p1_zero=args.p1_zero)
+                                        p1_zero=args.p1_zero, bootstrap=args.bootstrap)
     except ValueError as exc:
         raise CommandError(f"{args.file}: {sample.describe()}: {exc}") from None
     print(f"{args.file}: {sample.describe()}", file=sys.stderr)
@@ -600,7 +600,7 @@ def _qmodel_arguments(p: argparse.ArgumentParser) -> None:
 
 def _wall_forces_arguments(p: argparse.ArgumentParser) -> None:
     """The arguments of ``granstat wall-forces``."""
-    from .wallforces import INPUT_FORMAT_HELP
+    from .wallforces import BOOTSTRAP, INPUT_FORMAT_HELP
 
     p.description = ("Estimate, from a sample of particle-wall forces (Sec. IV-B), the fraction rho_0\n"
                     "of particles without contacts from above, rho_1 (from lim P(w), w -> 0), the tail\n"
@@ -614,6 +614,9 @@ def _wall_forces_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tail-min", type=positive_float, default=1.5, help="fit the exponential tail for w >= this")
     p.add_argument("--p1-zero", type=positive_float, default=0.5,
                    help="assumed P_1(0) (the paper's choice); rho_1 = lim P(w) / P_1(0)")
+    p.add_argument("--bootstrap", type=int_at_least(2), default=BOOTSTRAP,
+                   help=f"bootstrap resamples behind each error (default {BOOTSTRAP}; with 40 an error "
+                        "scatters by about 25 %% from one set of resamples to the next)")
     p.add_argument("--json", default=None, help="also write the estimate as JSON")
     p.add_argument("--force", **_FORCE)
     p.set_defaults(func=_cmd_wall_forces)

@@ -199,14 +199,16 @@ class WallForceEstimate:
     """Table I row (<n_c>, alpha-hat for both scenarios), empty when not computable."""
     flags: tuple[str, ...] = ()
     """Reasons why an estimate is unphysical or not determined."""
+    bootstrap: int = BOOTSTRAP
+    """Bootstrap resamples behind each error."""
 
     @property
     def unphysical(self) -> bool:
         return any(f.startswith("unphysical") for f in self.flags)
 
     def as_dict(self) -> dict:
-        out: dict = {"samples": self.samples, "p1_zero_assumed": self.p1_zero, "peak_position": self.peak_position,
-                     "peak_width": self.peak_width}
+        out: dict = {"samples": self.samples, "bootstrap": self.bootstrap, "p1_zero_assumed": self.p1_zero,
+                     "peak_position": self.peak_position, "peak_width": self.peak_width}
         for name in ("rho0", "rho1", "p_zero", "gamma"):
             e = getattr(self, name)
             out[name] = e.value if e.determined else math.nan
@@ -218,7 +220,7 @@ class WallForceEstimate:
         return out
 
     def report(self) -> str:
-        lines = [f"samples            {self.samples}",
+        lines = [f"samples            {self.samples}   (errors: spread over {self.bootstrap} bootstrap resamples)",
                  f"rho_0              {self.rho0.text()}   (n_c = 0 peak at w = {self.peak_position:.3f}, "
                  f"width {self.peak_width:.3f})",
                  f"P(0+)              {self.p_zero.text()}   (= rho_1 P_1(0))",
@@ -362,7 +364,7 @@ def estimate_from_wall_forces(forces: np.ndarray, bin_width: float = 0.05, tail_
             row = {}
     return WallForceEstimate(n, rho0, rho1, Estimate(p0_v, p0_e, rho1.determined), float(p1_zero),
                              float(theta[1]), float(theta[2]), gamma, (float(fit.x_lo), float(fit.x_hi)), row,
-                             tuple(flags))
+                             tuple(flags), bootstrap)
 
 
 # --- samples whose truth is known, for validation ------------------------------------------
