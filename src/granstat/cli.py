@@ -615,8 +615,8 @@ def _wall_forces_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--p1-zero", type=positive_float, default=0.5,
                    help="assumed P_1(0) (the paper's choice); rho_1 = lim P(w) / P_1(0)")
     p.add_argument("--bootstrap", type=int_at_least(2), default=BOOTSTRAP,
-                   help=f"bootstrap resamples behind each error (default {BOOTSTRAP}; with 40 an error "
-                        "scatters by about 25 %% from one set of resamples to the next)")
+                   help="bootstrap resamples behind each error (with 40 an error scatters by about 25 %% "
+                        "from one set of resamples to the next)")
     p.add_argument("--json", default=None, help="also write the estimate as JSON")
     p.add_argument("--force", **_FORCE)
     p.set_defaults(func=_cmd_wall_forces)
