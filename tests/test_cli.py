@@ -75,6 +75,7 @@ BAD_INPUTS = [
     ("pack", ["--max-steps", "0", "-o", "{out}/p.h5"], "--max-steps"),
     ("pack", ["-o", "{out}/missing/dir/p.h5"], "does not exist"),
     ("pack", ["-o", "{inp}/a_dir"], "is a directory"),
+    ("pack", ["-o", "/proc/p.h5"], "directory /proc"),  # not writable, even as root
     ("pack", ["-o", "{inp}/good.h5"], "exists"),
     ("pack", ["-o", "{out}/p.txt"], ".h5"),
     ("pack", ["--force", "--resume", "-o", "{out}/p.h5"], "exclude"),

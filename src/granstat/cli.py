@@ -21,6 +21,7 @@ import math
 import os
 import signal
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -156,6 +157,12 @@ def check_output(path: str | os.PathLike, what: str, *, force: bool, suffixes: S
         raise UsageError(f"{what} {path}: directory {parent} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise UsageError(f"{what} {path}: directory {parent} is not writable")
+    try:  # the permission bits do not tell root (or a read-only mount, or /proc) what a create will do
+        fd, probe = tempfile.mkstemp(dir=parent, prefix=f".{path.name}.", suffix=".probe")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UsageError(f"{what} {path}: cannot create a file in directory {parent} ({exc.strerror})") from None
     if path.exists() and not (force or may_exist):
         raise UsageError(f"{what} {path}: exists (pass --force to replace it)")
     return path
