@@ -1,5 +1,6 @@
 """Packings from other sources: LAMMPS dumps (written here, or by LAMMPS itself) and CSV tables."""
 
+import re
 import shutil
 import subprocess
 import sys
@@ -159,16 +160,35 @@ def _bad(tmp_path, small_packings, kind):
         a2 = tmp_path / "a2.dump"
         write_lammps_dumps(small_packings[:2], a2, tmp_path / "unused.dump", timesteps=[0, 2000])
         return [a2], [p], "timestep 2000 is paired with"
+    if kind in ("pair id not a whole number", "particle id too large for a double"):
+        path, head, col, value = ((p, "ITEM: ENTRIES", 0, "1.5") if kind.startswith("pair")
+                                  else (a, "ITEM: ATOMS", 0, "1e20"))
+        text = path.read_text().splitlines()
+        k = next(i for i, line in enumerate(text) if line.startswith(head)) + 1
+        fields = text[k].split()
+        fields[col] = value  # a cast to an integer would read 1 and garbage
+        text[k] = " ".join(fields)
+        path.write_text("\n".join(text) + "\n")
+        return [a], [p], f"id {float(value)!r} is not a whole number"
+    if kind == "centre below the floor":
+        text = a.read_text().splitlines()
+        k = next(i for i, line in enumerate(text) if line.startswith("ITEM: ATOMS")) + 1
+        fields = text[k].split()
+        fields[2] = "-5.0"  # y, the vertical axis
+        text[k] = " ".join(fields)
+        a.write_text("\n".join(text) + "\n")
+        return [a], [p], "has its centre 5 below the floor"
     raise AssertionError(kind)
 
 
-BAD = ["missing column", "pair id not an atom", "unbalanced", "empty dump", "timesteps differ"]
+BAD = ["missing column", "pair id not an atom", "unbalanced", "empty dump", "timesteps differ",
+       "pair id not a whole number", "particle id too large for a double", "centre below the floor"]
 
 
 @pytest.mark.parametrize("kind", BAD)
 def test_bad_lammps_input_gives_one_line_naming_the_file_and_no_output(tmp_path, small_packings, kind):
     atoms, pairs, message = _bad(tmp_path, small_packings, kind)
-    with pytest.raises(ImportError_, match=message):
+    with pytest.raises(ImportError_, match=re.escape(message)):
         import_lammps(atoms, pairs, default_lammps_columns("y"))
     out = tmp_path / "out" / "x.h5"
     out.parent.mkdir()

@@ -13,7 +13,9 @@ in granstat's (:mod:`granstat.units`, ``docs/packing-format.md``):
   units).  Both are stated in the output (``import_*`` provenance
   attributes), so nothing is silently rescaled.
 * **Heights** are measured from the floor (``floor``, default 0), ``x`` is
-  wrapped into ``[0, width)``.
+  wrapped into ``[0, width)``.  A particle whose centre lies below the floor is
+  refused (the wrong floor or vertical axis), and so is an id that is not a whole
+  number (read as a double, it would be truncated or wrapped by a cast).
 * **Pairs with zero force** are neighbours, not contacts: dropped and counted.
 * **Sign convention.** The importer works out whether the pair force is the
   force on the first or on the second atom of the pair, from the geometry: a
@@ -116,6 +118,19 @@ def source_units(radius: np.ndarray, mass: np.ndarray, gravity: float = 1.0, len
     return Units(float(length_unit), float(force_unit), float(gravity))
 
 
+def _integer_ids(where: str, what: str, values) -> np.ndarray:
+    """``values`` (ids, read as numbers) as int64, refusing any that is not a whole number that a
+    double holds exactly: a cast would truncate 1.5 to 1 and wrap 1e20 silently."""
+    a = np.asarray(values)
+    if a.dtype.kind in "iu":
+        return a.astype(np.int64)
+    a = np.asarray(a, float)
+    bad = ~(np.isfinite(a) & (a == np.round(a)) & (np.abs(a) <= 2.0 ** 53))
+    if bad.any():
+        raise ImportError_(f"{where}: {what} id {float(a[bad][0])!r} is not a whole number (below 2^53)")
+    return a.astype(np.int64)
+
+
 def assemble_packing(where: str, ids: np.ndarray, x: np.ndarray, z: np.ndarray, radius: np.ndarray,
                      mass: np.ndarray, pair_ids: np.ndarray, pair_force: np.ndarray, width: float, u: Units,
                      *, x_origin: float = 0.0, floor: float = 0.0, wall_force: np.ndarray | None = None,
@@ -125,7 +140,7 @@ def assemble_packing(where: str, ids: np.ndarray, x: np.ndarray, z: np.ndarray, 
     """One static packing from source arrays (see the module docstring).
     ``pair_force[k]`` is the force between ``pair_ids[k]`` in either sign
     convention; ``where`` names the source in every error."""
-    ids = np.asarray(ids).astype(np.int64)
+    ids = _integer_ids(where, "particle", ids)
     n = ids.size
     if n == 0:
         raise ImportError_(f"{where}: no particles")
@@ -145,10 +160,14 @@ def assemble_packing(where: str, ids: np.ndarray, x: np.ndarray, z: np.ndarray, 
     pos = np.column_stack([np.mod((np.asarray(x, float)[order] - x_origin) / L, width / L),
                            (np.asarray(z, float)[order] - floor) / L])
     rad = np.asarray(radius, float)[order] / L
+    if np.any(pos[:, 1] < 0.0):
+        k = int(np.argmin(pos[:, 1]))
+        raise ImportError_(f"{where}: particle {ids_sorted[k]} has its centre {-pos[k, 1] * L:.6g} below the floor "
+                           f"at {floor:g} (source units): the wrong floor, or the wrong vertical axis?")
     weight = np.asarray(mass, float)[order] * u.gravity / F  # masses as weights m g, in force units
     w = width / L
     # pairs
-    pair_ids = np.asarray(pair_ids).astype(np.int64).reshape(-1, 2)
+    pair_ids = _integer_ids(where, "pair", pair_ids).reshape(-1, 2)
     pf = np.asarray(pair_force, float).reshape(-1, 2) / F
     if not np.all(np.isfinite(pf)):
         raise ImportError_(f"{where}: pair forces have non-finite values")
