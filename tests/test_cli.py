@@ -94,6 +94,8 @@ BAD_INPUTS = [
                 "-o", "{out}/i.h5"], "unknown quantity"),
     ("import", ["csv", "--particles", "a.csv", "--contacts", "b.csv", "--width", "0", "-o", "{out}/i.h5"],
      "--width"),
+    ("import", ["csv", "--particles", "a.csv", "--contacts", "b.csv", "--width", "8", "--contact-tolerance", "-0.1",
+                "-o", "{out}/i.h5"], "--contact-tolerance"),
     # qmodel
     ("qmodel", ["--size", "0", "-o", "{out}/q.h5"], "--size"),
     ("qmodel", ["--realizations=-2", "-o", "{out}/q.h5"], "--realizations"),

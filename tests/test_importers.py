@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from granstat.engine import net_force_residual
+from granstat.units import minimum_image
 from granstat.importers import ImportError_, default_lammps_columns, import_csv, import_lammps, parse_map
 
 LMP = shutil.which("lmp") or shutil.which("lmp_serial")
@@ -256,6 +257,38 @@ def test_csv_import_of_a_packing_without_contacts_and_of_bad_radii(tmp_path, sma
     (tmp_path / "bad.csv").write_text("id,x,z,radius,mass,wall_force\n" + bad)
     with pytest.raises(ImportError_, match="bad.csv: every radius must be finite and > 0"):
         import_csv(tmp_path / "bad.csv", tmp_path / "c.csv", lone.width)
+
+
+def test_contacts_must_agree_with_the_geometry_to_the_tolerance(tmp_path, small_packings):
+    """A pair with a force must touch, and overlapping particles must push, to within
+    ``contact_tolerance`` of ``r_i + r_j``.  The radii shrunk by a factor open every contact by up
+    to that factor less its overlap (the wall forces given, so that the wall particles stay
+    those of the packing): 1.5 % imports, 3 % does not unless the tolerance allows it; the box
+    period given as half the true one stacks particles into each other, with no force."""
+    import pandas as pd
+
+    pk = small_packings[0]
+    wall = np.zeros(pk.n)
+    wall[pk.wall_particles] = pk.wall_force
+    contacts = pd.DataFrame({"id1": pk.contact_pairs[:, 0], "id2": pk.contact_pairs[:, 1],
+                             "fx": pk.contact_force[:, 0], "fz": pk.contact_force[:, 1]})
+    contacts.to_csv(tmp_path / "c.csv", index=False)
+    d = pk.position[pk.contact_pairs[:, 1]] - pk.position[pk.contact_pairs[:, 0]]
+    overlap = 1.0 - np.hypot(minimum_image(d[:, 0], pk.width), d[:, 1]) / pk.radius[pk.contact_pairs].sum(axis=1)
+    assert 0 < overlap.min() < 1e-3  # the loosest contact barely touches: shrinking opens it by the factor
+
+    def particles(shrink):
+        path = tmp_path / f"p{shrink}.csv"
+        pd.DataFrame({"id": np.arange(pk.n), "x": pk.position[:, 0], "z": pk.position[:, 1],
+                      "radius": pk.radius / shrink, "mass": pk.mass, "wall_force": wall}).to_csv(path, index=False)
+        return path
+
+    import_csv(particles(1.015), tmp_path / "c.csv", pk.width)
+    with pytest.raises(ImportError_, match=r"have a contact force but are .* apart, 2\.[89]\d* % beyond"):
+        import_csv(particles(1.03), tmp_path / "c.csv", pk.width)
+    import_csv(particles(1.03), tmp_path / "c.csv", pk.width, contact_tolerance=0.05)
+    with pytest.raises(ImportError_, match="overlap by .* with no force between them: the wrong box width"):
+        import_csv(particles(1.0), tmp_path / "c.csv", pk.width / 2)
 
 
 @needs_lammps

@@ -496,7 +496,8 @@ def _cmd_import(args: argparse.Namespace) -> int:
 
     out = check_output(args.output, "output", force=args.force, suffixes=(".h5", ".hdf5"))
     common = dict(floor=args.floor, gravity=args.gravity, length_unit=args.length_unit, force_unit=args.force_unit,
-                  tolerance=args.tolerance, allow_unbalanced=args.allow_unbalanced)
+                  tolerance=args.tolerance, allow_unbalanced=args.allow_unbalanced,
+                  contact_tolerance=args.contact_tolerance)
     try:
         if args.source == "lammps":
             columns = parse_map(args.map or [], args.vertical)
@@ -632,7 +633,7 @@ def _wall_forces_arguments(p: argparse.ArgumentParser) -> None:
 def _import_arguments(p: argparse.ArgumentParser) -> None:
     """The arguments of ``granstat import``."""
     from .analysis import NC_RULES
-    from .importers import CSV_FORMAT_HELP, DEFAULT_TOLERANCE, default_lammps_columns
+    from .importers import CSV_FORMAT_HELP, DEFAULT_CONTACT_TOLERANCE, DEFAULT_TOLERANCE, default_lammps_columns
 
     p.description = ("Convert static packings from other sources into granstat's format and units\n"
                     "(docs/packing-format.md): lengths in mean diameters, forces in the weight of a mean\n"
@@ -668,6 +669,9 @@ def _import_arguments(p: argparse.ArgumentParser) -> None:
                         help="granstat's force unit in source units (default: g times the mass of a mean particle)")
         sp.add_argument("--tolerance", type=positive_float, default=DEFAULT_TOLERANCE,
                         help="largest accepted force residual per particle (m g)")
+        sp.add_argument("--contact-tolerance", type=positive_float, default=DEFAULT_CONTACT_TOLERANCE,
+                        help="largest accepted gap of a contact with a force, and overlap of a pair without "
+                             "one, as a fraction of the pair's r_i + r_j")
         sp.add_argument("--allow-unbalanced", action="store_true", help="import packings that are not static")
         sp.add_argument("--force", **_FORCE)
         sp.add_argument("-o", "--output", required=True, help="granstat.packings file (.h5)")

@@ -25,6 +25,10 @@ in granstat's (:mod:`granstat.units`, ``docs/packing-format.md``):
   derived from the force balance: the particles overlapping the floor carry
   the wall force that closes their vertical balance (it must come out >= 0),
   and, on a frictional floor (``friction_floor=True``), the horizontal one.
+* **Contacts and geometry agree.** A pair with a force must touch, and two
+  overlapping particles must push, to within ``contact_tolerance`` of the pair's
+  ``r_i + r_j`` (:data:`DEFAULT_CONTACT_TOLERANCE`): a wrong box width, length
+  unit or radius column is refused, not imported as another packing.
 * **Static balance.** Every packing is checked (:func:`granstat.packing.net_force_residual`);
   an unbalanced one is refused (``allow_unbalanced=False``) with its worst
   residual named.  With derived wall forces the vertical balance of the wall
@@ -52,6 +56,14 @@ SIGN_CONSISTENCY = 0.99
 
 DEFAULT_TOLERANCE = 1e-3
 """Largest accepted static force residual, |net force| / (m g), per particle."""
+
+DEFAULT_CONTACT_TOLERANCE = 0.02
+"""Largest accepted mismatch between the contacts and the geometry, as a fraction of a pair's
+``r_i + r_j``: a pair with a force must be no further apart than ``(1 + tol) (r_i + r_j)``, and a
+pair without one no closer than ``(1 - tol) (r_i + r_j)``.  The paper's particles overlap by
+~0.1 % of a diameter, so 2 % leaves room for positions printed to 6 digits and for measured
+(experimental) positions, while a wrong box width, length unit or radius column breaks it by far
+(a width of half the box's stacks particles into each other)."""
 
 
 class ImportError_(ValueError):  # noqa: N801 - not the builtin ImportError
@@ -131,12 +143,47 @@ def _integer_ids(where: str, what: str, values) -> np.ndarray:
     return a.astype(np.int64)
 
 
+def _check_contact_geometry(where: str, ids: np.ndarray, pos: np.ndarray, rad: np.ndarray, width: float,
+                            pairs: np.ndarray, tol: float, length_unit: float) -> None:
+    """Refuse a packing whose contacts contradict its geometry (:data:`DEFAULT_CONTACT_TOLERANCE`):
+    a pair with a force further apart than its radii reach, or two particles overlapping with no
+    force between them (every overlap of repulsive particles pushes).  Positions in granstat's
+    units (``pos``, ``rad``, ``width``); ``length_unit`` only for the message."""
+    from .kernels import contacts
+
+    hint = f"the wrong box width, length unit or radius column? (--contact-tolerance {tol:g})"
+    if pairs.shape[0]:
+        d = pos[pairs[:, 1]] - pos[pairs[:, 0]]
+        dist = np.hypot(units.minimum_image(d[:, 0], width), d[:, 1])
+        reach = rad[pairs[:, 0]] + rad[pairs[:, 1]]
+        gap = dist / reach - 1.0
+        k = int(np.argmax(gap))
+        if gap[k] > tol:
+            a, b = pairs[k]
+            raise ImportError_(f"{where}: particles {ids[a]} and {ids[b]} have a contact force but are "
+                               f"{dist[k] * length_unit:.6g} apart, {100 * gap[k]:.3g} % beyond their radii "
+                               f"({reach[k] * length_unit:.6g}, source units): {hint}")
+    near, _ = contacts(np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1]), np.ascontiguousarray(rad),
+                       1.0, float(width))
+    if near.shape[0]:
+        n = np.int64(pos.shape[0])
+        listed = np.isin(near[:, 0] * n + near[:, 1], pairs[:, 0].astype(np.int64) * n + pairs[:, 1])
+        d = pos[near[:, 1]] - pos[near[:, 0]]
+        dist = np.hypot(units.minimum_image(d[:, 0], width), d[:, 1])
+        overlap = np.where(listed, 0.0, 1.0 - dist / (rad[near[:, 0]] + rad[near[:, 1]]))
+        k = int(np.argmax(overlap))
+        if overlap[k] > tol:
+            a, b = near[k]
+            raise ImportError_(f"{where}: particles {ids[a]} and {ids[b]} overlap by {100 * overlap[k]:.3g} % of "
+                               f"their radii's sum with no force between them: {hint}")
+
+
 def assemble_packing(where: str, ids: np.ndarray, x: np.ndarray, z: np.ndarray, radius: np.ndarray,
                      mass: np.ndarray, pair_ids: np.ndarray, pair_force: np.ndarray, width: float, u: Units,
                      *, x_origin: float = 0.0, floor: float = 0.0, wall_force: np.ndarray | None = None,
                      tolerance: float = DEFAULT_TOLERANCE, allow_unbalanced: bool = False,
                      provenance: Mapping | None = None, report: ImportReport | None = None,
-                     friction_floor: bool = False) -> Packing:
+                     friction_floor: bool = False, contact_tolerance: float = DEFAULT_CONTACT_TOLERANCE) -> Packing:
     """One static packing from source arrays (see the module docstring).
     ``pair_force[k]`` is the force between ``pair_ids[k]`` in either sign
     convention; ``where`` names the source in every error."""
@@ -208,6 +255,7 @@ def assemble_packing(where: str, ids: np.ndarray, x: np.ndarray, z: np.ndarray, 
         if same.any():
             a, b = pairs[np.flatnonzero(same)[0]]
             raise ImportError_(f"{where}: the pair ({ids_sorted[a]}, {ids_sorted[b]}) is listed twice")
+    _check_contact_geometry(where, ids_sorted, pos, rad, w, pairs, contact_tolerance, L)
     # wall
     if wall_force is not None:
         if friction_floor:
@@ -375,7 +423,8 @@ def import_lammps(atom_files: Sequence[str], contact_files: Sequence[str], colum
                   *, vertical: str = "y", floor: float = 0.0, gravity: float = 1.0,
                   length_unit: float | None = None, force_unit: float | None = None,
                   tolerance: float = DEFAULT_TOLERANCE, allow_unbalanced: bool = False,
-                  friction_floor: bool = False) -> tuple[list[tuple[int, Packing]], ImportReport]:
+                  friction_floor: bool = False, contact_tolerance: float = DEFAULT_CONTACT_TOLERANCE
+                  ) -> tuple[list[tuple[int, Packing]], ImportReport]:
     """Packings from LAMMPS text dumps: ``atom_files`` (``dump custom``) and
     ``contact_files`` (``dump local`` of the pair ids and forces), frame by
     frame: the k-th frame over all atom files goes with the k-th over all
@@ -425,7 +474,7 @@ def import_lammps(atom_files: Sequence[str], contact_files: Sequence[str], colum
                               np.column_stack([fx, fz]), width, u, x_origin=float(a.box[lateral, 0]), floor=floor,
                               wall_force=wf, tolerance=tolerance, allow_unbalanced=allow_unbalanced,
                               provenance={"source": str(a.path), "timestep": int(a.timestep)}, report=report,
-                              friction_floor=friction_floor)
+                              friction_floor=friction_floor, contact_tolerance=contact_tolerance)
         out.append((index, pk))
     return out, report
 
@@ -446,8 +495,8 @@ the box is periodic in x with period --width."""
 
 def import_csv(particles_path: str, contacts_path: str, width: float, *, floor: float = 0.0, gravity: float = 1.0,
                length_unit: float | None = None, force_unit: float | None = None,
-               tolerance: float = DEFAULT_TOLERANCE, allow_unbalanced: bool = False
-               ) -> tuple[list[tuple[int, Packing]], ImportReport]:
+               tolerance: float = DEFAULT_TOLERANCE, allow_unbalanced: bool = False,
+               contact_tolerance: float = DEFAULT_CONTACT_TOLERANCE) -> tuple[list[tuple[int, Packing]], ImportReport]:
     """Packings from two CSV tables (:data:`CSV_FORMAT_HELP`)."""
     import pandas as pd
 
@@ -490,6 +539,7 @@ def import_csv(particles_path: str, contacts_path: str, width: float, *, floor: 
                               p["radius"].to_numpy(float), p["mass"].to_numpy(float),
                               c[["id1", "id2"]].to_numpy(), c[["fx", "fz"]].to_numpy(float), float(width), u,
                               floor=floor, wall_force=wf, tolerance=tolerance, allow_unbalanced=allow_unbalanced,
-                              provenance={"source": str(particles_path)}, report=report)
+                              provenance={"source": str(particles_path)}, report=report,
+                              contact_tolerance=contact_tolerance)
         out.append((int(real), pk))
     return out, report
