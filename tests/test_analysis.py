@@ -218,6 +218,32 @@ def test_error_of_a_summed_histogram_accounts_for_covarying_groups():
     assert np.all(err_groups[:, 0] > 0)
 
 
+def test_a_packing_whose_forces_do_not_balance_is_refused_not_measured(small_packings):
+    """The weights (Eq. defweight) presuppose force balance.  The same packing with the other sign
+    of ``contact_force`` (a writer's likeliest slip) has the same contacts, so every count would
+    come out as before and every force and weight wrong: it is refused, naming the source and the
+    realization; a residual within ``static_tolerance`` is measured."""
+    import dataclasses
+
+    from granstat.packing import NotStaticError, net_force_residual
+
+    good = small_packings[0]
+    flipped = dataclasses.replace(good, contact_force=-good.contact_force)
+    assert net_force_residual(good).max() < 1e-6 < 1.0 < net_force_residual(flipped).max()
+    with pytest.raises(NotStaticError, match=r"^p\.h5: realization 5: not static: worst force residual"):
+        EnsembleMeasurement().accumulate([(5, flipped)], source="p.h5")
+    m = EnsembleMeasurement().accumulate([(0, good)])
+    assert m.realizations == 1
+    # a small imbalance (a tenth of the tolerance, on one particle) is measured
+    nudged = dataclasses.replace(good, wall_force=good.wall_force + np.r_[1e-4 * good.mass[good.wall_particles[0]]
+                                                                          * units.GRAVITY, np.zeros(good.wall_force.size - 1)])
+    assert 5e-5 < net_force_residual(nudged).max() < 1e-3
+    EnsembleMeasurement().accumulate([nudged])
+    EnsembleMeasurement(AnalysisConfig(static_tolerance=1e3)).accumulate([flipped])  # the tolerance decides
+    with pytest.raises(ValueError, match="static_tolerance"):
+        AnalysisConfig(static_tolerance=0.0)
+
+
 def test_bad_analysis_config_names_the_key():
     with pytest.raises(ValueError, match="nc_rule_bottom"):
         AnalysisConfig(nc_rule_bottom="sideways")

@@ -28,6 +28,12 @@ def files(tmp_path_factory):
     granstat("pack", *SMALL, "--seeds", "0", "-o", d / "good.h5", check_rc=0)
     (d / "truncated.h5").write_bytes((d / "good.h5").read_bytes()[:3000])
     (d / "copy.h5").write_bytes((d / "good.h5").read_bytes())
+    # another packing (shifted along the period) written with the other sign of contact_force
+    (d / "unbalanced.h5").write_bytes((d / "good.h5").read_bytes())
+    with h5py.File(d / "unbalanced.h5", "r+") as f:
+        for g in f["realizations"].values():
+            g["position"][:, 0] = (g["position"][:, 0] + 0.25) % g.attrs["width"]
+            g["contact_force"][...] = -g["contact_force"][()]
     with h5py.File(d / "foreign.h5", "w") as f:
         f["x"] = np.arange(3)
     (d / "garbage.h5").write_text("not hdf5")
@@ -140,6 +146,8 @@ BAD_INPUTS = [
     ("analyse", ["{inp}/good.h5", "{inp}/copy.h5"], "counted twice"),
     ("analyse", ["{inp}/good.h5", "--nc-rule-bulk", "steep"], "--nc-rule-bulk"),
     ("analyse", ["{inp}/foreign.h5"], "not a granstat.packings file"),
+    ("analyse", ["{inp}/good.h5", "{inp}/unbalanced.h5"], "unbalanced.h5 (realization 0): not static"),
+    ("analyse", ["{inp}/good.h5", "{inp}/copy.h5", "--tolerance", "0"], "--tolerance"),
     ("analyse", ["{inp}/good.h5", "--json", "{inp}/existing.json"], "exists"),
     # the top level
     (None, [], "COMMAND"),

@@ -93,7 +93,7 @@ def test_core_count_and_batch_size_do_not_change_any_result(tmp_path, reference_
     assert_same_results(wd, reference_run, every_output=False)
 
 
-@pytest.mark.parametrize("damage", ["truncated", "foreign"])
+@pytest.mark.parametrize("damage", ["truncated", "foreign", "unbalanced"])
 def test_bad_packing_file_stops_with_its_name(tmp_path, reference_run, damage):
     wd = _copy_workflow(tmp_path)
     import shutil
@@ -103,6 +103,10 @@ def test_bad_packing_file_stops_with_its_name(tmp_path, reference_run, damage):
     if damage == "truncated":
         data = bad.read_bytes()
         bad.write_bytes(data[: len(data) // 3])
+    elif damage == "unbalanced":  # a well-formed file whose forces have the other sign: not measured
+        with h5py.File(bad, "r+") as f:
+            for g in f["realizations"].values():
+                g["contact_force"][...] = -g["contact_force"][()]
     else:
         bad.unlink()
         with h5py.File(bad, "w") as f:
@@ -112,6 +116,8 @@ def test_bad_packing_file_stops_with_its_name(tmp_path, reference_run, damage):
     out = res.stdout + res.stderr
     assert res.returncode != 0
     assert "granstat [measure]" in out and "batch0001.h5" in out
+    if damage == "unbalanced":
+        assert "not static" in out
     assert "Traceback" not in out
     # the damaged batch's measurement is not left behind to be aggregated
     assert not (wd / "results/measure/amorphous/batch0001.h5").exists()

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import units
-from .packing import Packing
+from .packing import STATIC_TOLERANCE, Packing
 
 NC_RULES = ("none", "angle", "topological")
 MAX_NC = 6  # n_c, n_b are clipped at this value in histograms
@@ -278,8 +278,14 @@ class AnalysisConfig:
     """The deep part of a packing, lo <= h < hi, above the bottom layer: where the paper's
     crystal numbers hold (Sec. IV-A leaves the region unstated)."""
     scatter_per_packing: int = 16
+    static_tolerance: float = STATIC_TOLERANCE
+    """Largest force residual per particle (m g) of a packing that is measured
+    (:func:`granstat.packing.check_static`): a packing whose forces do not balance, such as one
+    written with the other sign convention of ``contact_force``, is refused, not measured."""
 
     def __post_init__(self) -> None:
+        if not self.static_tolerance > 0:
+            raise ValueError(f"analysis.static_tolerance: must be > 0, got {self.static_tolerance!r}")
         for key in ("nc_rule_bulk", "nc_rule_bottom"):
             if getattr(self, key) not in NC_RULES:
                 raise ValueError(f"analysis.{key}: unknown rule {getattr(self, key)!r}; choose one of {NC_RULES}")

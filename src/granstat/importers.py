@@ -49,12 +49,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import units
-from .packing import Packing, net_force_residual
+from .packing import STATIC_TOLERANCE, Packing, net_force_residual
 
 SIGN_CONSISTENCY = 0.99
 """Fraction of contacts that must be repulsive under one sign reading."""
 
-DEFAULT_TOLERANCE = 1e-3
+DEFAULT_TOLERANCE = STATIC_TOLERANCE
 """Largest accepted static force residual, |net force| / (m g), per particle."""
 
 DEFAULT_CONTACT_TOLERANCE = 0.02

@@ -21,6 +21,16 @@ class PackingError(RuntimeError):
     """A packing did not reach the static criterion, or the run blew up (either engine)."""
 
 
+class NotStaticError(ValueError):
+    """A packing's stored forces do not balance (:func:`check_static`)."""
+
+
+STATIC_TOLERANCE = 1e-3
+"""Largest force residual ``|net force| / (m g)`` of a particle (:func:`net_force_residual`) of a
+packing that the importers and the analysis accept as static.  granstat's engine stops at a
+residual of ~1e-9; a packing whose contact forces have the wrong sign reads ~100."""
+
+
 @dataclass(frozen=True)
 class Packing:
     """A static packing and its contact forces (the ``granstat.packings`` record;
@@ -64,3 +74,14 @@ def net_force_residual(packing: Packing) -> np.ndarray:
     if packing.wall_force_x is not None:
         np.add.at(f[:, 0], packing.wall_particles, packing.wall_force_x)
     return np.hypot(f[:, 0], f[:, 1]) / (packing.mass * units.GRAVITY)
+
+
+def check_static(packing: Packing, tolerance: float = STATIC_TOLERANCE) -> None:
+    """Raise :class:`NotStaticError` unless every particle's stored forces balance to within
+    ``tolerance`` of its weight: the analysis of Secs. II-V (the weights of Eq. defweight, the
+    wall forces) presupposes a static packing."""
+    residual = net_force_residual(packing)
+    k = int(np.argmax(residual))
+    if residual[k] > tolerance:
+        raise NotStaticError(f"not static: worst force residual {residual[k]:.3g} m g (particle {k}) exceeds "
+                             f"{tolerance:g}")

@@ -89,6 +89,7 @@ properties:
         items: {type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2}
       intralayer_angle: {type: number, minimum: 0, exclusiveMaximum: 90, description: "degrees from horizontal within which a contact is intralayer (rule angle)"}
       nslices: {type: integer, minimum: 4, maximum: 4096, description: "number of 1-d slices for the rescaling and Fig. 11"}
+      static_tolerance: {type: number, exclusiveMinimum: 0, description: "largest force residual per particle (m g) of a packing that is measured (optional; default 1e-3)"}
   qmodel:
     type: object
     description: the q-model runs (Secs. VI-VII)

@@ -9,6 +9,6 @@ with rule_log(snakemake) as log:
 
     path = snakemake.input[0]
     meta = file_parameters(path)
-    m = EnsembleMeasurement(AnalysisConfig.from_dict(snakemake.params.analysis)).accumulate(read_packings(path))
+    m = EnsembleMeasurement(AnalysisConfig.from_dict(snakemake.params.analysis)).accumulate(read_packings(path), source=path)
     m.save(snakemake.output[0], meta={"packings": path, "ensemble": meta.get("ensemble")})
     print(f"measured {m.realizations} packings from {path}", file=log)
