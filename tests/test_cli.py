@@ -119,6 +119,7 @@ BAD_INPUTS = [
     ("inspect", ["{inp}/truncated.h5"], "truncated.h5"),
     ("inspect", ["{inp}/foreign.h5"], "not a granstat.packings file"),
     ("inspect", ["{inp}/garbage.h5"], "garbage.h5"),
+    ("inspect", ["{inp}/unbalanced.h5"], "unbalanced.h5: 1 realization(s) not static (force residual above 0.001"),
     # wall-forces
     ("wall-forces", ["{inp}/text.csv"], "no numeric column"),
     ("wall-forces", ["{inp}/two_columns.csv"], "--column"),

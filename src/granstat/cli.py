@@ -277,7 +277,7 @@ def parse_range_text(indices: Sequence[int]) -> str:
 def _cmd_inspect(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .packing import net_force_residual
+    from .packing import STATIC_TOLERANCE, net_force_residual
     from .io import FormatError, file_parameters, partial_realizations, read_inventory, read_packings, \
         stale_temporaries
 
@@ -303,6 +303,12 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             r["force_residual"] = residuals[r["index"]]
             print("  " + " ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items()))
         if rows and not np.isfinite(worst):
+            status = EXIT_FAILURE
+        unbalanced = [index for index, res in residuals.items() if res > STATIC_TOLERANCE]
+        if unbalanced:
+            print(f"granstat inspect: {path}: {len(unbalanced)} realization(s) not static (force residual above "
+                  f"{STATIC_TOLERANCE:g} m g: {parse_range_text(sorted(unbalanced))}); the analysis refuses them",
+                  file=sys.stderr)
             status = EXIT_FAILURE
     return status
 
