@@ -148,7 +148,9 @@ def _check_contact_geometry(where: str, ids: np.ndarray, pos: np.ndarray, rad: n
     """Refuse a packing whose contacts contradict its geometry (:data:`DEFAULT_CONTACT_TOLERANCE`):
     a pair with a force further apart than its radii reach, or two particles overlapping with no
     force between them (every overlap of repulsive particles pushes).  Positions in granstat's
-    units (``pos``, ``rad``, ``width``); ``length_unit`` only for the message."""
+    units (``pos``, ``rad``, ``width``); ``length_unit`` only for the message.  The overlapping
+    pairs are found by the engine's own finder (:func:`granstat.kernels.contacts`), so an import
+    loads numba (~0.5 s) at its first packing; importing this module does not."""
     from .kernels import contacts
 
     hint = f"the wrong box width, length unit or radius column? (--contact-tolerance {tol:g})"
