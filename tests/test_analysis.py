@@ -244,6 +244,46 @@ def test_a_packing_whose_forces_do_not_balance_is_refused_not_measured(small_pac
         AnalysisConfig(static_tolerance=0.0)
 
 
+def test_the_contacts_of_a_measured_packing_are_those_of_its_geometry(small_packings):
+    """numpy's overlapping pairs (the analysis loads no numba) are the engine's own contacts, on
+    engine packings and on a dense random gas across the periodic edge; a packing is measured only
+    if every pair with a force touches and every overlap pushes (``contact_tolerance``): a file
+    with half the period, or with diameters for radii, is refused, naming the worst pair."""
+    import dataclasses
+
+    from granstat import kernels
+    from granstat.packing import GeometryError, check_contact_geometry, overlapping_pairs
+
+    def engine_pairs(pos, r, w):
+        cp, _ = kernels.contacts(np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1]), r, 1.0, w)
+        return cp[np.lexsort((cp[:, 1], cp[:, 0]))].astype(np.int64)
+
+    rng = np.random.default_rng(3)
+    for m in (0, 1, 2, 400):
+        pos = np.column_stack([rng.uniform(0.0, 6.0, m), rng.uniform(0.0, 9.0, m)])
+        r = rng.uniform(0.4, 0.6, m)
+        got = overlapping_pairs(pos, r, 6.0)
+        assert np.array_equal(got, engine_pairs(pos, r, 6.0) if m else np.zeros((0, 2), np.int64)), m
+        if m == 400:
+            assert got.shape[0] > 400 and np.any(np.abs(pos[got[:, 0], 0] - pos[got[:, 1], 0]) > 3.0)  # wrapped
+    for pk in small_packings:
+        assert np.array_equal(overlapping_pairs(pk.position, pk.radius, pk.width),
+                              pk.contact_pairs[np.lexsort((pk.contact_pairs[:, 1], pk.contact_pairs[:, 0]))])
+        check_contact_geometry(pk)
+    pk = small_packings[0]
+    with pytest.raises(GeometryError, match="overlap by .* with no force between them"):
+        check_contact_geometry(dataclasses.replace(pk, radius=2 * pk.radius))
+    with pytest.raises(GeometryError, match="overlap by"):
+        check_contact_geometry(dataclasses.replace(pk, position=np.column_stack([pk.position[:, 0] % (pk.width / 2),
+                                                                                  pk.position[:, 1]]),
+                                                   width=pk.width / 2))
+    with pytest.raises(GeometryError, match="have a contact force but are"):
+        check_contact_geometry(dataclasses.replace(pk, radius=pk.radius / 1.03))
+    check_contact_geometry(dataclasses.replace(pk, radius=pk.radius / 1.03), tolerance=0.05)
+    with pytest.raises(GeometryError, match=r"^h\.h5: realization 2: particles"):
+        EnsembleMeasurement().accumulate([(2, dataclasses.replace(pk, radius=2 * pk.radius))], source="h.h5")
+
+
 def test_bad_analysis_config_names_the_key():
     with pytest.raises(ValueError, match="nc_rule_bottom"):
         AnalysisConfig(nc_rule_bottom="sideways")

@@ -34,6 +34,12 @@ def files(tmp_path_factory):
         for g in f["realizations"].values():
             g["position"][:, 0] = (g["position"][:, 0] + 0.25) % g.attrs["width"]
             g["contact_force"][...] = -g["contact_force"][()]
+    # and one with diameters written as radii (shifted the other way)
+    (d / "diameters.h5").write_bytes((d / "good.h5").read_bytes())
+    with h5py.File(d / "diameters.h5", "r+") as f:
+        for g in f["realizations"].values():
+            g["position"][:, 0] = (g["position"][:, 0] + 0.5) % g.attrs["width"]
+            g["radius"][...] = 2 * g["radius"][()]
     with h5py.File(d / "foreign.h5", "w") as f:
         f["x"] = np.arange(3)
     (d / "garbage.h5").write_text("not hdf5")
@@ -149,6 +155,8 @@ BAD_INPUTS = [
     ("analyse", ["{inp}/foreign.h5"], "not a granstat.packings file"),
     ("analyse", ["{inp}/good.h5", "{inp}/unbalanced.h5"], "unbalanced.h5 (realization 0): not static"),
     ("analyse", ["{inp}/good.h5", "{inp}/copy.h5", "--tolerance", "0"], "--tolerance"),
+    ("analyse", ["{inp}/good.h5", "{inp}/diameters.h5"], "diameters.h5 (realization 0): particles"),
+    ("analyse", ["{inp}/good.h5", "{inp}/copy.h5", "--contact-tolerance", "-1"], "--contact-tolerance"),
     ("analyse", ["{inp}/good.h5", "--json", "{inp}/existing.json"], "exists"),
     # the top level
     (None, [], "COMMAND"),

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import units
-from .packing import STATIC_TOLERANCE, Packing
+from .packing import CONTACT_TOLERANCE, STATIC_TOLERANCE, Packing
 
 NC_RULES = ("none", "angle", "topological")
 MAX_NC = 6  # n_c, n_b are clipped at this value in histograms
@@ -282,10 +282,15 @@ class AnalysisConfig:
     """Largest force residual per particle (m g) of a packing that is measured
     (:func:`granstat.packing.check_static`): a packing whose forces do not balance, such as one
     written with the other sign convention of ``contact_force``, is refused, not measured."""
+    contact_tolerance: float = CONTACT_TOLERANCE
+    """Largest mismatch, as a fraction of ``r_i + r_j``, between a measured packing's contacts and
+    its geometry (:func:`granstat.packing.check_contact_geometry`): a file with the wrong width, or
+    radii given as diameters, is refused, not measured."""
 
     def __post_init__(self) -> None:
-        if not self.static_tolerance > 0:
-            raise ValueError(f"analysis.static_tolerance: must be > 0, got {self.static_tolerance!r}")
+        for key in ("static_tolerance", "contact_tolerance"):
+            if not getattr(self, key) > 0:
+                raise ValueError(f"analysis.{key}: must be > 0, got {getattr(self, key)!r}")
         for key in ("nc_rule_bulk", "nc_rule_bottom"):
             if getattr(self, key) not in NC_RULES:
                 raise ValueError(f"analysis.{key}: unknown rule {getattr(self, key)!r}; choose one of {NC_RULES}")

@@ -432,13 +432,13 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
     from .analysis import AnalysisConfig
     from .measurement import EnsembleMeasurement
     from .io import atomic_output, position_digests, read_inventory, read_packings
-    from .packing import NotStaticError, check_static
+    from .packing import GeometryError, NotStaticError, check_measurable
     from .summary import paper_numbers
 
     try:
         config = AnalysisConfig(bulk=tuple(args.bulk), nc_rule_bulk=args.nc_rule_bulk,
                                 nc_rule_bottom=args.nc_rule_bottom, intralayer_angle=args.intralayer_angle,
-                                static_tolerance=args.tolerance)
+                                static_tolerance=args.tolerance, contact_tolerance=args.contact_tolerance)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     seen: dict[Path, str] = {}
@@ -462,14 +462,12 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
             if digest in first_seen:
                 raise UsageError(f"{where}: the same packing as {first_seen[digest]}; it would be counted twice")
             first_seen[digest] = where
-    for path in args.files:  # every packing static, before any is measured
+    for path in args.files:  # every packing measurable, before any is measured
         for index, pk in read_packings(path):
             try:
-                check_static(pk, config.static_tolerance)
-            except NotStaticError as exc:
-                raise CommandError(f"{path} (realization {index}): {exc} (--tolerance); the analysis needs static "
-                                   "packings: is contact_force the force on contact_pairs[k, 0] by contact_pairs[k, 1] "
-                                   "(docs/packing-format.md)?") from None
+                check_measurable(pk, config.static_tolerance, config.contact_tolerance)
+            except (NotStaticError, GeometryError) as exc:
+                raise CommandError(f"{path} (realization {index}): {exc}") from None
     m = EnsembleMeasurement(config)
     progress = Progress(len(args.files))
     for k, path in enumerate(args.files, 1):
@@ -697,7 +695,7 @@ def _import_arguments(p: argparse.ArgumentParser) -> None:
 def _analyse_arguments(p: argparse.ArgumentParser) -> None:
     """The arguments of ``granstat analyse``."""
     from .analysis import NC_RULES
-    from .packing import STATIC_TOLERANCE
+    from .packing import CONTACT_TOLERANCE, STATIC_TOLERANCE
 
     p.description = ("Measure packing files as the workflow does (granstat.analysis.EnsembleMeasurement) and\n"
                     "print the paper's numbers with their errors: bulk and bottom rho_{n_c}, Table II, the bulk\n"
@@ -711,6 +709,9 @@ def _analyse_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--intralayer-angle", type=_number, default=20.0, help="the angle rule's angle (degrees)")
     p.add_argument("--tolerance", type=positive_float, default=STATIC_TOLERANCE,
                    help="largest force residual per particle (m g) of a packing that is measured")
+    p.add_argument("--contact-tolerance", type=positive_float, default=CONTACT_TOLERANCE,
+                   help="largest gap of a contact with a force, and overlap of a pair without one, as a fraction "
+                        "of the pair's r_i + r_j, of a packing that is measured")
     p.add_argument("--json", default=None, help="also write the numbers as JSON")
     p.add_argument("--csv", default=None, help="also write the numbers as CSV (quantity, index, value, error)")
     p.add_argument("--force", **_FORCE)

@@ -28,7 +28,8 @@ in granstat's (:mod:`granstat.units`, ``docs/packing-format.md``):
 * **Contacts and geometry agree.** A pair with a force must touch, and two
   overlapping particles must push, to within ``contact_tolerance`` of the pair's
   ``r_i + r_j`` (:data:`DEFAULT_CONTACT_TOLERANCE`): a wrong box width, length
-  unit or radius column is refused, not imported as another packing.
+  unit or radius column is refused, not imported as another packing
+  (:func:`granstat.packing.check_contact_geometry`).
 * **Static balance.** Every packing is checked (:func:`granstat.packing.net_force_residual`);
   an unbalanced one is refused (``allow_unbalanced=False``) with its worst
   residual named.  With derived wall forces the vertical balance of the wall
@@ -49,7 +50,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import units
-from .packing import STATIC_TOLERANCE, Packing, net_force_residual
+from .packing import CONTACT_TOLERANCE, STATIC_TOLERANCE, GeometryError, Packing, check_contact_geometry, \
+    net_force_residual
 
 SIGN_CONSISTENCY = 0.99
 """Fraction of contacts that must be repulsive under one sign reading."""
@@ -57,13 +59,9 @@ SIGN_CONSISTENCY = 0.99
 DEFAULT_TOLERANCE = STATIC_TOLERANCE
 """Largest accepted static force residual, |net force| / (m g), per particle."""
 
-DEFAULT_CONTACT_TOLERANCE = 0.02
+DEFAULT_CONTACT_TOLERANCE = CONTACT_TOLERANCE
 """Largest accepted mismatch between the contacts and the geometry, as a fraction of a pair's
-``r_i + r_j``: a pair with a force must be no further apart than ``(1 + tol) (r_i + r_j)``, and a
-pair without one no closer than ``(1 - tol) (r_i + r_j)``.  The paper's particles overlap by
-~0.1 % of a diameter, so 2 % leaves room for positions printed to 6 digits and for measured
-(experimental) positions, while a wrong box width, length unit or radius column breaks it by far
-(a width of half the box's stacks particles into each other)."""
+``r_i + r_j`` (:func:`granstat.packing.check_contact_geometry`)."""
 
 
 class ImportError_(ValueError):  # noqa: N801 - not the builtin ImportError
@@ -143,43 +141,6 @@ def _integer_ids(where: str, what: str, values) -> np.ndarray:
     return a.astype(np.int64)
 
 
-def _check_contact_geometry(where: str, ids: np.ndarray, pos: np.ndarray, rad: np.ndarray, width: float,
-                            pairs: np.ndarray, tol: float, length_unit: float) -> None:
-    """Refuse a packing whose contacts contradict its geometry (:data:`DEFAULT_CONTACT_TOLERANCE`):
-    a pair with a force further apart than its radii reach, or two particles overlapping with no
-    force between them (every overlap of repulsive particles pushes).  Positions in granstat's
-    units (``pos``, ``rad``, ``width``); ``length_unit`` only for the message.  The overlapping
-    pairs are found by the engine's own finder (:func:`granstat.kernels.contacts`), so an import
-    loads numba (~0.5 s) at its first packing; importing this module does not."""
-    from .kernels import contacts
-
-    hint = f"the wrong box width, length unit or radius column? (--contact-tolerance {tol:g})"
-    if pairs.shape[0]:
-        d = pos[pairs[:, 1]] - pos[pairs[:, 0]]
-        dist = np.hypot(units.minimum_image(d[:, 0], width), d[:, 1])
-        reach = rad[pairs[:, 0]] + rad[pairs[:, 1]]
-        gap = dist / reach - 1.0
-        k = int(np.argmax(gap))
-        if gap[k] > tol:
-            a, b = pairs[k]
-            raise ImportError_(f"{where}: particles {ids[a]} and {ids[b]} have a contact force but are "
-                               f"{dist[k] * length_unit:.6g} apart, {100 * gap[k]:.3g} % beyond their radii "
-                               f"({reach[k] * length_unit:.6g}, source units): {hint}")
-    near, _ = contacts(np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1]), np.ascontiguousarray(rad),
-                       1.0, float(width))
-    if near.shape[0]:
-        n = np.int64(pos.shape[0])
-        listed = np.isin(near[:, 0] * n + near[:, 1], pairs[:, 0].astype(np.int64) * n + pairs[:, 1])
-        d = pos[near[:, 1]] - pos[near[:, 0]]
-        dist = np.hypot(units.minimum_image(d[:, 0], width), d[:, 1])
-        overlap = np.where(listed, 0.0, 1.0 - dist / (rad[near[:, 0]] + rad[near[:, 1]]))
-        k = int(np.argmax(overlap))
-        if overlap[k] > tol:
-            a, b = near[k]
-            raise ImportError_(f"{where}: particles {ids[a]} and {ids[b]} overlap by {100 * overlap[k]:.3g} % of "
-                               f"their radii's sum with no force between them: {hint}")
-
-
 def assemble_packing(where: str, ids: np.ndarray, x: np.ndarray, z: np.ndarray, radius: np.ndarray,
                      mass: np.ndarray, pair_ids: np.ndarray, pair_force: np.ndarray, width: float, u: Units,
                      *, x_origin: float = 0.0, floor: float = 0.0, wall_force: np.ndarray | None = None,
@@ -257,7 +218,6 @@ def assemble_packing(where: str, ids: np.ndarray, x: np.ndarray, z: np.ndarray, 
         if same.any():
             a, b = pairs[np.flatnonzero(same)[0]]
             raise ImportError_(f"{where}: the pair ({ids_sorted[a]}, {ids_sorted[b]}) is listed twice")
-    _check_contact_geometry(where, ids_sorted, pos, rad, w, pairs, contact_tolerance, L)
     # wall
     if wall_force is not None:
         if friction_floor:
@@ -289,6 +249,11 @@ def assemble_packing(where: str, ids: np.ndarray, x: np.ndarray, z: np.ndarray, 
     pk = Packing(position=pos, radius=rad, mass=weight / units.GRAVITY, contact_pairs=pairs.astype(np.int32),
                  contact_force=cf, wall_particles=wall, wall_force=wall_f, width=float(w), attrs=prov,
                  wall_force_x=wall_fx)
+    try:
+        check_contact_geometry(pk, contact_tolerance, labels=ids_sorted)
+    except GeometryError as exc:
+        raise ImportError_(f"{where}: {exc}: the wrong box width, length unit or radius column? "
+                           f"(--contact-tolerance {contact_tolerance:g})") from None
     worst = float(net_force_residual(pk).max())
     if report is not None:
         report.packings += 1

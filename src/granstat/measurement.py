@@ -42,7 +42,7 @@ import numpy as np
 
 from . import units
 from .analysis import MAX_NC, AnalysisConfig, ContactNetwork, slice_rescale
-from .packing import NotStaticError, Packing, check_static
+from .packing import GeometryError, NotStaticError, Packing, check_measurable
 from .io import atomic_output, environment, open_checked
 from .stats import Histogram, Means, Samples
 
@@ -462,19 +462,18 @@ class EnsembleMeasurement:
     def accumulate(self, packings: Iterable[Packing | tuple[int, Packing]], source: str = "") -> EnsembleMeasurement:
         """Measure and add every packing; items are packings or ``(realization index, packing)``
         pairs (as :func:`granstat.io.read_packings` yields them).  Without an index,
-        realizations are numbered in order.  A packing that is not static
-        (``config.static_tolerance``) raises :class:`~granstat.packing.NotStaticError`, its
-        message naming ``source`` (the file, say) and the realization."""
+        realizations are numbered in order.  A packing that is not static, or whose contacts
+        contradict its geometry (:func:`~granstat.packing.check_measurable`, with
+        ``config.static_tolerance`` and ``config.contact_tolerance``), raises
+        :class:`~granstat.packing.NotStaticError` or :class:`~granstat.packing.GeometryError`,
+        its message naming ``source`` (the file, say) and the realization."""
         accs = self.accumulators().values()
         for item in packings:
             index, pk = item if isinstance(item, tuple) else (self.realizations, item)
             try:
-                check_static(pk, self.config.static_tolerance)
-            except NotStaticError as exc:
-                raise NotStaticError(f"{source + ': ' if source else ''}realization {index}: {exc} (analysis."
-                                     "static_tolerance): the analysis needs static packings; is contact_force the "
-                                     "force on contact_pairs[k, 0] by contact_pairs[k, 1] (docs/packing-format.md)?"
-                                     ) from None
+                check_measurable(pk, self.config.static_tolerance, self.config.contact_tolerance)
+            except (NotStaticError, GeometryError) as exc:
+                raise type(exc)(f"{source + ': ' if source else ''}realization {index}: {exc}") from None
             view = PackingView.of(pk, self.config, int(index))
             for acc in accs:
                 acc.accumulate(view)

@@ -103,7 +103,7 @@ def analysis_config(ensemble, cfg=None):
     return {"bulk": a["bulk"], "extra_weight_slices": a["extra_weight_slices"],
             "intralayer_angle": a["intralayer_angle"], "nslices": a["nslices"],
             "nc_rule_bulk": ens["nc_rule_bulk"], "nc_rule_bottom": ens["nc_rule_bottom"],
-            **({"static_tolerance": a["static_tolerance"]} if "static_tolerance" in a else {})}
+            **{k: a[k] for k in ("static_tolerance", "contact_tolerance") if k in a}}
 
 
 def ensemble_files(ensemble):

@@ -90,6 +90,7 @@ properties:
       intralayer_angle: {type: number, minimum: 0, exclusiveMaximum: 90, description: "degrees from horizontal within which a contact is intralayer (rule angle)"}
       nslices: {type: integer, minimum: 4, maximum: 4096, description: "number of 1-d slices for the rescaling and Fig. 11"}
       static_tolerance: {type: number, exclusiveMinimum: 0, description: "largest force residual per particle (m g) of a packing that is measured (optional; default 1e-3)"}
+      contact_tolerance: {type: number, exclusiveMinimum: 0, description: "largest mismatch between a measured packing's contacts and its geometry, as a fraction of r_i + r_j (optional; default 0.02)"}
   qmodel:
     type: object
     description: the q-model runs (Secs. VI-VII)
