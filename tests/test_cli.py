@@ -126,6 +126,7 @@ BAD_INPUTS = [
     ("inspect", ["{inp}/foreign.h5"], "not a granstat.packings file"),
     ("inspect", ["{inp}/garbage.h5"], "garbage.h5"),
     ("inspect", ["{inp}/unbalanced.h5"], "unbalanced.h5: 1 realization(s) not static (force residual above 0.001"),
+    ("inspect", ["{inp}/diameters.h5"], "diameters.h5: 1 realization(s) whose contacts contradict their geometry"),
     # wall-forces
     ("wall-forces", ["{inp}/text.csv"], "no numeric column"),
     ("wall-forces", ["{inp}/two_columns.csv"], "--column"),

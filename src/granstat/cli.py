@@ -277,7 +277,8 @@ def parse_range_text(indices: Sequence[int]) -> str:
 def _cmd_inspect(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .packing import STATIC_TOLERANCE, net_force_residual
+    from .packing import CONTACT_TOLERANCE, STATIC_TOLERANCE, GeometryError, check_contact_geometry, \
+        net_force_residual
     from .io import FormatError, file_parameters, partial_realizations, read_inventory, read_packings, \
         stale_temporaries
 
@@ -289,7 +290,13 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             rows = read_inventory(path)
             params = file_parameters(path)
             partial = partial_realizations(path)
-            residuals = {index: float(net_force_residual(pk).max()) for index, pk in read_packings(path)}
+            residuals, mismatched = {}, []
+            for index, pk in read_packings(path):
+                residuals[index] = float(net_force_residual(pk).max())
+                try:
+                    check_contact_geometry(pk, CONTACT_TOLERANCE)
+                except GeometryError:
+                    mismatched.append(index)
         except FormatError as exc:
             print(f"granstat inspect: {exc}", file=sys.stderr)
             status = EXIT_FAILURE
@@ -309,6 +316,11 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             print(f"granstat inspect: {path}: {len(unbalanced)} realization(s) not static (force residual above "
                   f"{STATIC_TOLERANCE:g} m g: {parse_range_text(sorted(unbalanced))}); the analysis refuses them",
                   file=sys.stderr)
+            status = EXIT_FAILURE
+        if mismatched:
+            print(f"granstat inspect: {path}: {len(mismatched)} realization(s) whose contacts contradict their geometry "
+                  f"(by more than {CONTACT_TOLERANCE:g} of r_i + r_j: {parse_range_text(mismatched)}); the analysis "
+                  "refuses them", file=sys.stderr)
             status = EXIT_FAILURE
     return status
 
