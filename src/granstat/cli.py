@@ -659,7 +659,8 @@ def _wall_forces_arguments(p: argparse.ArgumentParser) -> None:
 def _import_arguments(p: argparse.ArgumentParser) -> None:
     """The arguments of ``granstat import``."""
     from .analysis import NC_RULES
-    from .importers import CSV_FORMAT_HELP, DEFAULT_CONTACT_TOLERANCE, DEFAULT_TOLERANCE, default_lammps_columns
+    from .importers import CSV_FORMAT_HELP, DEFAULT_TOLERANCE, default_lammps_columns
+    from .packing import CONTACT_TOLERANCE
 
     p.description = ("Convert static packings from other sources into granstat's format and units\n"
                     "(docs/packing-format.md): lengths in mean diameters, forces in the weight of a mean\n"
@@ -695,7 +696,7 @@ def _import_arguments(p: argparse.ArgumentParser) -> None:
                         help="granstat's force unit in source units (default: g times the mass of a mean particle)")
         sp.add_argument("--tolerance", type=positive_float, default=DEFAULT_TOLERANCE,
                         help="largest accepted force residual per particle (m g)")
-        sp.add_argument("--contact-tolerance", type=positive_float, default=DEFAULT_CONTACT_TOLERANCE,
+        sp.add_argument("--contact-tolerance", type=positive_float, default=CONTACT_TOLERANCE,
                         help="largest accepted gap of a contact with a force, and overlap of a pair without "
                              "one, as a fraction of the pair's r_i + r_j")
         sp.add_argument("--allow-unbalanced", action="store_true", help="import packings that are not static")

@@ -27,7 +27,7 @@ in granstat's (:mod:`granstat.units`, ``docs/packing-format.md``):
   and, on a frictional floor (``friction_floor=True``), the horizontal one.
 * **Contacts and geometry agree.** A pair with a force must touch, and two
   overlapping particles must push, to within ``contact_tolerance`` of the pair's
-  ``r_i + r_j`` (:data:`DEFAULT_CONTACT_TOLERANCE`): a wrong box width, length
+  ``r_i + r_j`` (:data:`granstat.packing.CONTACT_TOLERANCE`): a wrong box width, length
   unit or radius column is refused, not imported as another packing
   (:func:`granstat.packing.check_contact_geometry`).
 * **Static balance.** Every packing is checked (:func:`granstat.packing.net_force_residual`);
@@ -58,10 +58,6 @@ SIGN_CONSISTENCY = 0.99
 
 DEFAULT_TOLERANCE = STATIC_TOLERANCE
 """Largest accepted static force residual, |net force| / (m g), per particle."""
-
-DEFAULT_CONTACT_TOLERANCE = CONTACT_TOLERANCE
-"""Largest accepted mismatch between the contacts and the geometry, as a fraction of a pair's
-``r_i + r_j`` (:func:`granstat.packing.check_contact_geometry`)."""
 
 
 class ImportError_(ValueError):  # noqa: N801 - not the builtin ImportError
@@ -146,7 +142,7 @@ def assemble_packing(where: str, ids: np.ndarray, x: np.ndarray, z: np.ndarray, 
                      *, x_origin: float = 0.0, floor: float = 0.0, wall_force: np.ndarray | None = None,
                      tolerance: float = DEFAULT_TOLERANCE, allow_unbalanced: bool = False,
                      provenance: Mapping | None = None, report: ImportReport | None = None,
-                     friction_floor: bool = False, contact_tolerance: float = DEFAULT_CONTACT_TOLERANCE) -> Packing:
+                     friction_floor: bool = False, contact_tolerance: float = CONTACT_TOLERANCE) -> Packing:
     """One static packing from source arrays (see the module docstring).
     ``pair_force[k]`` is the force between ``pair_ids[k]`` in either sign
     convention; ``where`` names the source in every error."""
@@ -390,7 +386,7 @@ def import_lammps(atom_files: Sequence[str], contact_files: Sequence[str], colum
                   *, vertical: str = "y", floor: float = 0.0, gravity: float = 1.0,
                   length_unit: float | None = None, force_unit: float | None = None,
                   tolerance: float = DEFAULT_TOLERANCE, allow_unbalanced: bool = False,
-                  friction_floor: bool = False, contact_tolerance: float = DEFAULT_CONTACT_TOLERANCE
+                  friction_floor: bool = False, contact_tolerance: float = CONTACT_TOLERANCE
                   ) -> tuple[list[tuple[int, Packing]], ImportReport]:
     """Packings from LAMMPS text dumps: ``atom_files`` (``dump custom``) and
     ``contact_files`` (``dump local`` of the pair ids and forces), frame by
@@ -463,7 +459,7 @@ the box is periodic in x with period --width."""
 def import_csv(particles_path: str, contacts_path: str, width: float, *, floor: float = 0.0, gravity: float = 1.0,
                length_unit: float | None = None, force_unit: float | None = None,
                tolerance: float = DEFAULT_TOLERANCE, allow_unbalanced: bool = False,
-               contact_tolerance: float = DEFAULT_CONTACT_TOLERANCE) -> tuple[list[tuple[int, Packing]], ImportReport]:
+               contact_tolerance: float = CONTACT_TOLERANCE) -> tuple[list[tuple[int, Packing]], ImportReport]:
     """Packings from two CSV tables (:data:`CSV_FORMAT_HELP`)."""
     import pandas as pd
 

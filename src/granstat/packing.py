@@ -118,6 +118,12 @@ def overlapping_pairs(position: np.ndarray, radius: np.ndarray, width: float) ->
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
 
 
+def _distances(position: np.ndarray, pairs: np.ndarray, width: float) -> np.ndarray:
+    """Centre distance of each pair (periodic in ``x``)."""
+    d = position[pairs[:, 1]] - position[pairs[:, 0]]
+    return np.hypot(units.minimum_image(d[:, 0], width), d[:, 1])
+
+
 def check_contact_geometry(packing: Packing, tolerance: float = CONTACT_TOLERANCE,
                            labels: np.ndarray | None = None) -> None:
     """Raise :class:`GeometryError` unless the contacts agree with the geometry to ``tolerance``
@@ -129,8 +135,7 @@ def check_contact_geometry(packing: Packing, tolerance: float = CONTACT_TOLERANC
     name = (lambda i: i) if labels is None else (lambda i: labels[i])
     cp = packing.contact_pairs.astype(np.int64)
     if cp.shape[0]:
-        d = pos[cp[:, 1]] - pos[cp[:, 0]]
-        dist = np.hypot(units.minimum_image(d[:, 0], w), d[:, 1])
+        dist = _distances(pos, cp, w)
         reach = rad[cp[:, 0]] + rad[cp[:, 1]]
         gap = dist / reach - 1.0
         k = int(np.argmax(gap))
@@ -140,13 +145,8 @@ def check_contact_geometry(packing: Packing, tolerance: float = CONTACT_TOLERANC
     near = overlapping_pairs(pos, rad, w)
     if near.shape[0]:
         n = np.int64(packing.n)
-        keys = np.sort(cp[:, 0] * n + cp[:, 1])
-        near_keys = near[:, 0] * n + near[:, 1]
-        at = np.minimum(np.searchsorted(keys, near_keys), max(keys.size - 1, 0))
-        listed = keys[at] == near_keys if keys.size else np.zeros(near_keys.size, bool)
-        d = pos[near[:, 1]] - pos[near[:, 0]]
-        dist = np.hypot(units.minimum_image(d[:, 0], w), d[:, 1])
-        overlap = np.where(listed, 0.0, 1.0 - dist / (rad[near[:, 0]] + rad[near[:, 1]]))
+        listed = np.isin(near[:, 0] * n + near[:, 1], cp[:, 0] * n + cp[:, 1])
+        overlap = np.where(listed, 0.0, 1.0 - _distances(pos, near, w) / (rad[near[:, 0]] + rad[near[:, 1]]))
         k = int(np.argmax(overlap))
         if overlap[k] > tolerance:
             raise GeometryError(f"particles {name(near[k, 0])} and {name(near[k, 1])} overlap by {100 * overlap[k]:.3g} % of their "
