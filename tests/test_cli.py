@@ -436,8 +436,12 @@ def test_wall_forces_reads_headerless_and_decimal_comma_files(tmp_path):
 def test_qmodel_files_carry_every_parameter(tmp_path):
     from granstat.io import read_qmodel
 
-    granstat("qmodel", "--lattice", "2d3", "--p", "0.3", "--layers", "20", "--size", "64", "--realizations", "2",
-             "--seed", "11", "-o", tmp_path / "q.h5", check_rc=0)
+    res = granstat("qmodel", "--lattice", "2d3", "--p", "0.3", "--layers", "20", "--size", "64", "--realizations", "2",
+                   "--seed", "11", "-o", tmp_path / "q.h5", check_rc=0)
+    assert "+- " in res.stderr and "nan" not in res.stderr
+    one = granstat("qmodel", "--lattice", "2d", "--layers", "5", "--size", "8", "--realizations", "1",
+                   "-o", tmp_path / "one.h5", check_rc=0)
+    assert "(one realization: no error bar)" in one.stderr and "nan" not in one.stderr
     granstat("qmodel", "--lattice", "2d3", "--p", "0.3", "--layers", "20", "--size", "64", "--realizations", "2",
              "--seed", "11", "--histogram-every", "4", "-o", tmp_path / "q.csv", check_rc=0)
     q = read_qmodel(tmp_path / "q.h5").parameters()

@@ -344,8 +344,9 @@ def _cmd_qmodel(args: argparse.Namespace) -> int:
                     progress=lambda done, total: progress(done, "realizations"))
     write_qmodel(out, res)
     w2, err = res.w2_mean()
+    error = f"+- {err[-1]:.4f}" if res.realizations > 1 else "(one realization: no error bar)"
     print(f"wrote {out}: {res.realizations} x {res.sites} sites x {len(w2)} layers; "
-          f"<w^2> at the last layer {w2[-1]:.4f} +- {err[-1]:.4f}", file=sys.stderr)
+          f"<w^2> at the last layer {w2[-1]:.4f} {error}", file=sys.stderr)
     return 0
 
 

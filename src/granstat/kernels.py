@@ -1172,7 +1172,8 @@ def forces(g, nb, a_damp, a_floor, fx, fz):
     constant of the floor's tangential damping ``-k_n delta^{1/2} a_floor v_x``.
 
     Three passes, so that the square roots and the division of the contact law, which bound
-    the loop, run four pairs at a time (AVX2): gather each pair's separation and relative
+    the loop, run as many pairs at a time as the CPU's vectors hold (four with AVX2, eight with
+    AVX-512; IEEE-exact either way, so the same bits): gather each pair's separation and relative
     velocity into ``nb.work`` (:func:`_pair_separations`), the contact law on those contiguous
     rows without branches (:func:`_pair_forces`), and the sums per particle in the order of the
     Verlet list (:func:`_sum_pair_forces`).  Each force is the same expression as in a single
