@@ -179,6 +179,32 @@ def test_merge_is_exact(small_packings, tmp_path):
         a.merge(EnsembleMeasurement(AnalysisConfig(intralayer_angle=30)))
 
 
+def test_a_measurement_file_without_a_result_is_refused_unless_partial(small_packings, tmp_path):
+    """A file written before an observable existed lacks its group: read as empty, that observable
+    would come from no packing while ``realizations`` counts them all.  It is refused, naming the
+    file and the result; read ``partial`` (compare-runs across versions), the result is empty and
+    named in ``absent``, and such a measurement can be neither merged nor saved."""
+    import h5py
+
+    from granstat.io import FormatError
+
+    m = EnsembleMeasurement().accumulate(small_packings[:2])
+    m.save(tmp_path / "m.h5")
+    with h5py.File(tmp_path / "m.h5", "a") as f:
+        del f["phi_sorted_nc2"]
+    with pytest.raises(FormatError, match=r"m\.h5: no phi_sorted_nc2 .*measure its packings again"):
+        EnsembleMeasurement.load(tmp_path / "m.h5")
+    part = EnsembleMeasurement.load(tmp_path / "m.h5", partial=True)
+    assert part.absent == ("phi_sorted_nc2",) and part.sorted_angles.by_nc(2).total().sum() == 0
+    _assert_same(m.forces, part.forces)
+    assert EnsembleMeasurement.load(tmp_path / "m.h5", partial=True).realizations == 2
+    with pytest.raises(ValueError, match="partially loaded"):
+        part.merge(m)
+    with pytest.raises(ValueError, match="partially loaded"):
+        part.save(tmp_path / "again.h5")
+    assert not (tmp_path / "again.h5").exists()
+
+
 def test_the_analysis_loads_no_numba(small_packings, tmp_path):
     """What a measure job, the workflow's parse and the importers load (:mod:`granstat.packing`,
     :mod:`granstat.units`, the analysis, the measurement, the file formats, LAMMPS' decks) needs

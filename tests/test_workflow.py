@@ -34,6 +34,23 @@ def test_every_named_output_exists(ci_run):
     assert not list((ci_run / "results").rglob("*.tmp*")), "temporary files left behind"
 
 
+def test_a_change_to_the_analysis_library_reruns_the_analysis_not_the_packings(ci_run, tmp_path):
+    """The rules that analyse carry the digest of the analysis library's source
+    (``ANALYSIS_CODE``, workflow/rules/common.smk): with it changed, as after an edit of a
+    definition or a new observable, a dry run of the finished CI run would measure, aggregate and
+    make every table and figure again, and no packing and no q-model run."""
+    import re
+
+    wd = shutil.copytree(ci_run, tmp_path / "run", symlinks=True)
+    common = wd / "workflow/rules/common.smk"
+    common.write_text(common.read_text() + '\nANALYSIS_CODE = ANALYSIS_CODE + "-edited"\n')
+    dry = _snakemake(wd, "-n", "all", "--configfile", "config/ci.yaml")
+    assert dry.returncode == 0, dry.stderr[-3000:]
+    rules = set(re.findall(r"^(?:local)?rule (\w+):$", dry.stdout + dry.stderr, re.M))
+    assert {"measure", "aggregate", "table1", "table2", "comparison", "fig05", "fig12"} <= rules
+    assert not rules & {"pack", "qmodel"}
+
+
 def test_bench_workflow_sums_a_benchmark_of_every_job(ci_run):
     """Every job writes a benchmark file (one per log), and bench/workflow.py sums them per rule."""
     import subprocess
@@ -141,6 +158,16 @@ def test_compare_runs_of_a_run_with_itself(ci_run, tmp_path, capsys):
     shutil.copytree(ci_run / "results" / "tables", tables_only / "tables")
     assert main(["compare-runs", str(ci_run / "results"), str(tables_only)]) == 0
     assert "share the seeds" not in capsys.readouterr().out
+    # a run of a granstat that measured less (a result added since): compared on what both have
+    older = tmp_path / "older"
+    shutil.copytree(ci_run / "results" / "tables", older / "tables")
+    shutil.copytree(ci_run / "results" / "measure", older / "measure")
+    with h5py.File(older / "measure" / "amorphous.h5", "a") as f:
+        del f["f_l2l_topological"]
+    assert main(["compare-runs", str(ci_run / "results"), str(older)]) == 0
+    out = capsys.readouterr().out
+    assert "amorphous: not in both runs' measurements (not compared): f_l2l_topological" in out
+    assert "amorphous: P(f_bulk) chi2/dof = 0.00" in out
 
 
 def test_an_ensemble_of_files_under_any_name_plays_the_paper_role(ci_run, tmp_path):

@@ -427,7 +427,12 @@ def _cmd_compare_runs(args: argparse.Namespace) -> int:
         other = Path(args.b) / "measure" / path.name
         if not other.is_file():
             continue
-        rows = compare_measurements(EnsembleMeasurement.load(path), EnsembleMeasurement.load(other))
+        # partial: runs of two versions, one of which measured more, compare on what both have
+        ma, mb = EnsembleMeasurement.load(path, partial=True), EnsembleMeasurement.load(other, partial=True)
+        absent = sorted(set(ma.absent) | set(mb.absent))
+        if absent:
+            print(f"{path.stem}: not in both runs' measurements (not compared): {', '.join(absent)}")
+        rows = compare_measurements(ma, mb)
         print(f"{path.stem}: " + "; ".join(f"{r.quantity} {r.statistic} = {r.value:.2f}"
                                           + (f" ({r.dof} bins)" if r.statistic == "chi2/dof" else "")
                                           for r in rows.itertuples()))

@@ -43,7 +43,7 @@ import numpy as np
 from . import units
 from .analysis import MAX_NC, AnalysisConfig, ContactNetwork, slice_rescale
 from .packing import GeometryError, NotStaticError, Packing, check_measurable
-from .io import atomic_output, environment, open_checked
+from .io import FormatError, atomic_output, environment, open_checked
 from .stats import Histogram, Means, Samples
 
 Result = Histogram | Means | Samples
@@ -443,6 +443,8 @@ class EnsembleMeasurement:
                  accumulators: dict[str, Accumulator] | None = None):
         self.config = config or AnalysisConfig()
         self.realizations = int(realizations)
+        self.absent: tuple[str, ...] = ()
+        """Results a partially loaded file lacked (:meth:`load`); empty otherwise."""
         for name, cls in ACCUMULATORS.items():
             setattr(self, name, (accumulators or {}).get(name) or cls(self.config))
 
@@ -483,11 +485,16 @@ class EnsembleMeasurement:
     def merge(self, other: EnsembleMeasurement) -> EnsembleMeasurement:
         if self.config != other.config:
             raise ValueError("cannot merge measurements made with different analysis configs")
+        if self.absent or other.absent:
+            raise ValueError(f"cannot merge a partially loaded measurement (without "
+                             f"{', '.join(self.absent or other.absent)})")
         theirs = other.accumulators()
         return EnsembleMeasurement(self.config, self.realizations + other.realizations,
                                    {k: acc.merge(theirs[k]) for k, acc in self.accumulators().items()})
 
     def save(self, path: str | Path, meta: dict | None = None) -> None:
+        if self.absent:  # its empty results would be read back as measured
+            raise ValueError(f"{path}: cannot save a partially loaded measurement (without {', '.join(self.absent)})")
         with atomic_output(path) as tmp:
             with h5py.File(tmp, "w") as f:
                 f.attrs["format"] = "granstat.measurement"
@@ -503,13 +510,26 @@ class EnsembleMeasurement:
                         g.create_dataset(name, data=arr)
 
     @classmethod
-    def load(cls, path: str | Path) -> EnsembleMeasurement:
+    def load(cls, path: str | Path, partial: bool = False) -> EnsembleMeasurement:
+        """The measurement saved at ``path``.
+
+        A file must hold every result of :data:`ACCUMULATORS`: one written before an observable
+        was added lacks it, and read as empty it would give that observable from no packing while
+        ``realizations`` counts them all.  Such a file raises :class:`~granstat.io.FormatError`
+        naming the file and the results it lacks (measure its packings again), unless ``partial``
+        (for comparing runs of two versions on the results both have): the missing results are
+        then empty, and named in :attr:`absent`."""
         kinds = {"samples": Samples, "Histogram": Histogram, "Means": Means}
         with open_checked(path, "granstat.measurement") as f:
             cfg = AnalysisConfig.from_dict(json.loads(f.attrs["config"]))
             stored = {k: kinds[g.attrs["kind"]].from_arrays({n: g[n][()] for n in g}) for k, g in f.items()}
             realizations = int(f.attrs["realizations"])
         out = cls(cfg, realizations)
+        absent = tuple(sorted(set(out.results()) - set(stored)))
+        if absent and not partial:
+            raise FormatError(f"{path}: no {', '.join(absent)} (written by a granstat that did not measure "
+                              f"{'it' if len(absent) == 1 else 'them'}): measure its packings again")
         for name, acc in out.accumulators().items():
             setattr(out, name, acc._replace({k: v for k, v in stored.items() if k in acc.results()}))
+        out.absent = absent
         return out

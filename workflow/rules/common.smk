@@ -153,6 +153,33 @@ def batch_of(ensemble, index):
 CONDA_ENV = "../envs/granstat.yaml"
 
 
+GENERATORS = ("kernels", "engine", "params", "interrupt", "ensemble", "lammps", "qmodel", "cli")
+"""granstat's modules that make packings and q-model results (the pack and qmodel rules), and the
+command line, which no rule runs."""
+
+
+def analysis_code():
+    """SHA-256 of the source of every other granstat module: the analysis, the formats, the
+    tables and the figures.  A param of the rules that analyse (measure, the tables, the
+    figures), so that a change to that library -- a definition, an observable added -- runs
+    them again, as snakemake does for a change to a rule's own script; read as empty, a
+    measurement made before an observable existed would be reused.  The generators are left
+    out: their results are the expensive ones, and a change that keeps them to the bit (the
+    tests and bench/kernel_ab.py say whether it does) must not remake them; after one that
+    moves them, remake them with `--forcerun pack qmodel` (README, Running)."""
+    import hashlib
+    from pathlib import Path
+
+    digest = hashlib.sha256()
+    for path in sorted(Path(granstat.__file__).parent.glob("*.py")):
+        if path.stem not in GENERATORS:
+            digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
+ANALYSIS_CODE = analysis_code()
+
+
 def figure_outputs(name):
     return [f"results/figures/{name}.{ext}" for ext in config["figures"]["formats"]]
 

@@ -34,6 +34,7 @@ for _rule, (_name, _inputs) in FIGURES.items():
             [report(p, caption=f"../report/{_rule}.rst", category="Figures") for p in figure_outputs(_name)],
         params:
             figure=_rule,
+            library=ANALYSIS_CODE,
             scatter_size=config["figures"]["scatter_size"],
             example_realization=config["figures"]["example_realization"],
         log:

@@ -8,6 +8,7 @@ rule measure:
         "results/measure/{ensemble}/batch{batch}.h5",
     params:
         analysis=lambda w: analysis_config(w.ensemble),
+        library=ANALYSIS_CODE,
     log:
         "results/logs/measure/{ensemble}/batch{batch}.log",
     benchmark:

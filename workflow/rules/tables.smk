@@ -24,6 +24,7 @@ rule table1:
         TABLES["table1"][3],
     params:
         table="table1",
+        library=ANALYSIS_CODE,
     log:
         "results/logs/tables/table1.log",
     benchmark:
@@ -44,6 +45,7 @@ rule table2:
         TABLES["table2"][1],
     params:
         table="table2",
+        library=ANALYSIS_CODE,
     log:
         "results/logs/tables/table2.log",
     benchmark:
@@ -70,6 +72,7 @@ rule comparison:
         report(TABLES["comparison"][2], caption="../report/qmodel_relaxation.rst", category="Tables"),
     params:
         table="comparison",
+        library=ANALYSIS_CODE,
     log:
         "results/logs/tables/comparison.log",
     benchmark:
@@ -91,6 +94,7 @@ rule analysis_tables:
         report(TABLES["analysis_tables"][1], caption="../report/tail_rates.rst", category="Tables"),
     params:
         table="analysis_tables",
+        library=ANALYSIS_CODE,
     log:
         "results/logs/tables/analysis_tables.log",
     benchmark:
@@ -112,6 +116,7 @@ rule depth_profiles:
         DEPTH_FIGURE,
     params:
         table="depth_profiles",
+        library=ANALYSIS_CODE,
     log:
         "results/logs/tables/depth_profiles.log",
     benchmark:
@@ -139,6 +144,7 @@ rule sensitivity:
         SENSITIVITY_FIGURE,
     params:
         table="sensitivity",
+        library=ANALYSIS_CODE,
     log:
         "results/logs/tables/sensitivity.log",
     benchmark:
@@ -170,6 +176,7 @@ if "hard_particles" in config:
             figure_outputs("hard_particles"),
         params:
             table="hard_particles",
+            library=ANALYSIS_CODE,
         log:
             "results/logs/tables/hard_particles.log",
         benchmark:
@@ -203,6 +210,7 @@ if "crosscheck" in config:
             CROSSCHECK[1],
         params:
             table="crosscheck",
+            library=ANALYSIS_CODE,
         log:
             "results/logs/tables/crosscheck.log",
         benchmark:
