@@ -574,10 +574,12 @@ def _pack_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gas", choices=GASES, default=defaults.gas,
                    help="initial gas: uniform non-overlapping positions, or a jittered square lattice")
     p.add_argument("--gas-spacing", type=_at_least_one, default=defaults.gas_spacing,
-                   help="mean spacing of the initial gas in units of 2 r_max (3.0: the dilute limit of the bulk)")
+                   help="mean spacing of the initial gas in units of 2 r_max (3.0 with --deposition feed: close "
+                        "to the dilute limit; README, Preparation)")
     p.add_argument("--deposition", choices=DEPOSITIONS, default=defaults.deposition,
-                   help="fall: the gas falls from rest all at once; feed: it is carried down at --feed-speed and "
-                        "each grain released --feed-height above the deposit")
+                   help="fall: the gas falls from rest all at once (what LAMMPS runs too; its bottom layer has no "
+                        "dilute limit); feed: it is carried down at --feed-speed and each grain released "
+                        "--feed-height above the deposit (the paper config's preparation)")
     p.add_argument("--feed-speed", type=positive_float, default=defaults.feed_speed,
                    help="feed deposition: speed at which the gas is carried down (d / sqrt(d/g))")
     p.add_argument("--feed-height", type=_nonnegative, default=defaults.feed_height,
