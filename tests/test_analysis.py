@@ -384,6 +384,33 @@ def test_wall_force_estimator_flags_what_it_cannot_know():
         estimate_from_wall_forces(np.ones(30))
 
 
+def test_wall_forces_without_small_ones_determine_no_rho_0():
+    """Forces all near their mean, or a sensor that records nothing below half of it: the small-w
+    fit has no data (fewer than MIN_SMALL_W forces below w = 0.5), and rho_0 = 0 +- 0 from its
+    starting point would be a number the data never gave.  A sample with the small forces cut
+    away reports rho_0 and P(0+) as not determined, and so does one with a few forces left below
+    w = 0.5, fitted without a peak (rho_0 on its bound); with them kept, the same sample's rho_0 is
+    found (the truth 0.1)."""
+    from granstat.wallforces import MIN_SMALL_W, synthetic_mixture
+
+    sample = synthetic_mixture([0.1, 0.4, 0.3, 0.2], 5000, np.random.default_rng(3))
+    w = sample.forces / sample.forces.mean()
+    kept = estimate_from_wall_forces(sample.forces, bootstrap=10)
+    assert kept.rho0.determined and kept.rho0.value == pytest.approx(0.1, abs=0.02)
+    for forces in (np.full(300, 2.5), sample.forces[w > 1.0]):
+        est = estimate_from_wall_forces(forces, bootstrap=10)
+        assert not (est.rho0.determined or est.p_zero.determined or est.rho1.determined) and not est.table_row
+        assert any(f.startswith("rho_0 and P(0+) not determined:") and f"the {MIN_SMALL_W} the small-w fit needs" in f
+                   for f in est.flags)
+        assert "rho_0              not determined   (no small-w fit)" in est.report()
+    # cut at 0.6 of the mean, which the cut raises: a few hundred forces just below w = 0.5 are fitted
+    # without a peak, in every resample; rho_0 = 0 +- 0 would pass as exact, and make a Table I row
+    est = estimate_from_wall_forces(sample.forces[w > 0.6], bootstrap=10)
+    assert est.rho0.value == 0.0 and est.rho0.error == 0.0
+    assert not est.rho0.determined and not est.table_row
+    assert any(f.startswith("rho_0 not determined: the fit, and every bootstrap resample, puts no weight") for f in est.flags)
+
+
 def test_wall_force_estimator_finds_the_delta_peak_of_a_qmodel_bottom():
     """3D q-model, p_bottom = 0.9: rho_0 = (0.3)^3 exactly (Fig. 10 caption)."""
     from granstat.wallforces import qmodel_bottom_sample

@@ -33,7 +33,9 @@ the estimates over bootstrap resamples of the forces.
 
 It says when the data do not determine a number: a fraction whose bootstrap
 spread exceeds :data:`UNDETERMINED_SPREAD` is reported as not determined, so are
-``rho_0`` and ``P(0+)`` when no peak stands clear of ``w = 0`` (:data:`PEAK_RESOLUTION`), and
+``rho_0`` and ``P(0+)`` when no peak stands clear of ``w = 0`` (:data:`PEAK_RESOLUTION`) or too few
+forces lie below ``w_fit`` for the fit (:data:`MIN_SMALL_W`), ``rho_0`` when the fit and every
+resample put no weight in the peak (on its bound, where the resamples give no error), and
 estimates outside their physical range (``rho in [0, 1]``,
 ``rho_0 + rho_1 <= 1``, ``<n_c> >= 0``) are flagged with the reason and never
 passed on to Table I.  ``rho_2`` and ``rho_3`` cannot be determined from
@@ -79,6 +81,14 @@ in ten blocks of 40), against 0.00099 from 200 and 0.00104 from 400."""
 MIN_SAMPLES = 200
 """Fewest forces the estimator accepts: below this the small-w fit has a few
 counts per bin."""
+
+MIN_SMALL_W = 50
+"""Fewest forces below ``w_fit`` that the small-w fit takes.  It has seven parameters (the peak's
+weight, position and width, and the continuum's four coefficients); with fewer forces there --
+forces all near their mean, or a sensor that records nothing small -- its answer is where it
+started (300 equal forces gave rho_0 = 0.000 +- 0.000, with a "peak" at the start's w = 0.05, and
+a bootstrap that cannot spread what no resample holds), so rho_0 and P(0+) are then not
+determined."""
 
 INPUT_FORMAT_HELP = """\
 Input: delimited text (CSV by default), one particle-wall force per row, in any
@@ -174,7 +184,7 @@ class Estimate:
 
     def text(self, digits: int = 3) -> str:
         if not self.determined:
-            return f"not determined (bootstrap spread +- {self.error:.2g})"
+            return "not determined" + (f" (bootstrap spread +- {self.error:.2g})" if math.isfinite(self.error) else "")
         return f"{self.value:.{digits}f} +- {self.error:.{digits}f}"
 
 
@@ -221,8 +231,9 @@ class WallForceEstimate:
 
     def report(self) -> str:
         lines = [f"samples            {self.samples}   (errors: spread over {self.bootstrap} bootstrap resamples)",
-                 f"rho_0              {self.rho0.text()}   (n_c = 0 peak at w = {self.peak_position:.3f}, "
-                 f"width {self.peak_width:.3f})",
+                 f"rho_0              {self.rho0.text()}   "
+                 + (f"(n_c = 0 peak at w = {self.peak_position:.3f}, width {self.peak_width:.3f})"
+                    if math.isfinite(self.peak_position) else "(no small-w fit)"),
                  f"P(0+)              {self.p_zero.text()}   (= rho_1 P_1(0))",
                  f"rho_1              {self.rho1.text()}   (assuming P_1(0) = {self.p1_zero:g})",
                  f"gamma              {self.gamma.text(2)}",
@@ -316,24 +327,39 @@ def estimate_from_wall_forces(forces: np.ndarray, bin_width: float = 0.05, tail_
     n = w.size
     edges = np.arange(0.0, w_fit + 0.5 * fine_bin, fine_bin)
     counts = np.histogram(w, edges)[0].astype(np.float64)
-    theta = _fit_small_w(counts, n, edges)
-    # bootstrap: resample the forces (multinomial on the fine bins plus everything above w_fit)
-    rng = np.random.default_rng(seed)
-    probs = np.append(counts, n - counts.sum()) / n
-    boot = np.array([_fit_small_w(rng.multinomial(n, probs)[:-1].astype(np.float64), n, edges, theta)
-                     for _ in range(bootstrap)])
-    spread = boot.std(axis=0, ddof=1)
+    flags: list[str] = []
+    small = int(counts.sum())
+    if small >= MIN_SMALL_W:
+        theta = _fit_small_w(counts, n, edges)
+        # bootstrap: resample the forces (multinomial on the fine bins plus everything above w_fit)
+        rng = np.random.default_rng(seed)
+        probs = np.append(counts, n - small) / n
+        boot = np.array([_fit_small_w(rng.multinomial(n, probs)[:-1].astype(np.float64), n, edges, theta)
+                         for _ in range(bootstrap)])
+        spread = boot.std(axis=0, ddof=1)
+    else:
+        theta = spread = np.full(7, np.nan)
+        flags.append(f"rho_0 and P(0+) not determined: {small} of {n} forces below w = {w_fit:g}, fewer than "
+                     f"the {MIN_SMALL_W} the small-w fit needs")
     rho0_v, p0_v = float(theta[0]), float(theta[3])
     rho0_e, p0_e = float(spread[0]), float(spread[3])
     rho1_v, rho1_e = p0_v / p1_zero, p0_e / p1_zero
-    flags: list[str] = []
-    resolved = theta[1] >= PEAK_RESOLUTION * theta[2]
-    rho0 = Estimate(rho0_v, rho0_e, resolved and rho0_e <= UNDETERMINED_SPREAD)
+    resolved = bool(theta[1] >= PEAK_RESOLUTION * theta[2])
+    # no weight in the peak in the fit and in every resample: rho_0 sits on its bound, where the
+    # resamples cannot spread, and a spread of 0 would pass for an exact zero
+    at_bound = rho0_v == 0.0 and rho0_e == 0.0
+    rho0 = Estimate(rho0_v, rho0_e, resolved and not at_bound and rho0_e <= UNDETERMINED_SPREAD)
     rho1 = Estimate(rho1_v, rho1_e, resolved and rho1_e <= UNDETERMINED_SPREAD)
-    if not resolved:
+    if small < MIN_SMALL_W:
+        pass  # said above
+    elif not resolved:
         flags.append(f"rho_0 and P(0+) not determined: no n_c = 0 peak resolved from w = 0 (fitted at "
                      f"w = {theta[1]:.3f} with width {theta[2]:.3f}, fewer than {PEAK_RESOLUTION:g} widths "
                      f"above it), so the peak and the continuum's value at w = 0 are not separable")
+    elif at_bound:
+        flags.append("rho_0 not determined: the fit, and every bootstrap resample, puts no weight in an n_c = 0 "
+                     "peak (rho_0 = 0 on its bound, where the resamples give no error): the data bound rho_0 "
+                     "from above, they do not fix it")
     elif not rho0.determined:
         flags.append(f"rho_0 not determined: the n_c = 0 peak is not resolved from the continuum "
                      f"(bootstrap spread {rho0_e:.2g} > {UNDETERMINED_SPREAD})")
