@@ -173,7 +173,8 @@ def analysis_code():
     digest = hashlib.sha256()
     for path in sorted(Path(granstat.__file__).parent.glob("*.py")):
         if path.stem not in GENERATORS:
-            digest.update(path.name.encode() + b"\0" + path.read_bytes())
+            for part in (path.name.encode(), b"\0", path.read_bytes()):
+                digest.update(part)
     return digest.hexdigest()
 
 
