@@ -412,6 +412,16 @@ def test_the_kernel_ab_copies_import_side_by_side(tmp_path):
     assert res.returncode == 0 and res.stdout.strip() == "ok", res.stderr
 
 
+def _strict_json(path):
+    """A JSON file read as a strict reader (jq, a browser) reads it: NaN and Infinity refused."""
+    import json
+
+    def refuse(constant):
+        raise AssertionError(f"{path}: {constant} is not JSON")
+
+    return json.loads(path.read_text(), parse_constant=refuse)
+
+
 def test_wall_forces_reads_headerless_and_decimal_comma_files(tmp_path):
     rng = np.random.default_rng(1)
     forces = 1.0 + rng.gamma(2.0, 1.0, 2000)
@@ -426,9 +436,7 @@ def test_wall_forces_reads_headerless_and_decimal_comma_files(tmp_path):
     res2 = granstat("wall-forces", comma, "--sep", ";", "--decimal", ",", "--column", "F", "--bootstrap", "10",
                     "--json", tmp_path / "e.json")
     assert "2000 forces from column 'F' (header row" in res2.stderr
-    import json
-
-    est = json.loads((tmp_path / "e.json").read_text())
+    est = _strict_json(tmp_path / "e.json")
     assert est["samples"] == 2000 and est["column"] == "F" and est["bootstrap"] == 10
     assert res.stdout == res2.stdout  # the same forces give the same estimate
 
@@ -609,5 +617,8 @@ def test_a_bulk_window_above_the_packings_is_said_to_determine_nothing(tmp_path,
     np.testing.assert_allclose(lone_numbers["rho_bottom"][0], [1, 0, 0, 0, 0])  # no grain above it
     path = tmp_path / "p.h5"
     write_packings(path, list(enumerate(small_packings)))
-    res = granstat("analyse", path, "--bulk", "100", "120", check_rc=0)
+    res = granstat("analyse", path, "--bulk", "100", "120", "--json", tmp_path / "n.json", check_rc=0)
     assert "note: no particle lies in the bulk 100 <= h < 120" in res.stdout and "Warning" not in res.stderr
+    # JSON has no NaN: what the data do not determine is null, and a strict reader takes the file
+    doc = _strict_json(tmp_path / "n.json")
+    assert doc["rho_bulk"]["value"] == [None] * 5 and abs(sum(doc["rho_bottom"]["value"]) - 1) < 0.02

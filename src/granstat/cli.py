@@ -367,19 +367,36 @@ def _cmd_wall_forces(args: argparse.Namespace) -> int:
     print(f"{args.file}: {sample.describe()}", file=sys.stderr)
     print(est.report())
     if args.json:
-        from .io import atomic_output
-
-        with atomic_output(args.json) as tmp:
-            tmp.write_text(json.dumps({"file": str(args.file), "column": sample.column, **est.as_dict()},
-                                      indent=1, sort_keys=True, default=_json_default) + "\n")
+        _write_json(args.json, {"file": str(args.file), "column": sample.column, **est.as_dict()})
     return EXIT_FAILURE if est.unphysical else 0
 
 
-def _json_default(value):
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        return str(value)
+def _json_ready(value):
+    """``value`` with its numbers as JSON has them: JSON has no NaN or infinity (a strict reader,
+    such as jq or a browser, refuses a file that holds one), so a number the data do not
+    determine is written as ``null``."""
+    import numpy as np
+
+    if isinstance(value, dict):
+        return {str(k): _json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_ready(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if value is None or isinstance(value, str):
+        return value
+    return str(value)
+
+
+def _write_json(path: str, doc: dict) -> None:
+    from .io import atomic_output
+
+    with atomic_output(path) as tmp:
+        tmp.write_text(json.dumps(_json_ready(doc), indent=1, sort_keys=True, allow_nan=False) + "\n")
 
 
 def _cmd_compare_runs(args: argparse.Namespace) -> int:
@@ -510,8 +527,7 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
     if args.json:
         doc = {"files": [str(p) for p in args.files], "realizations": m.realizations, "config": config.to_dict(),
                **{k: {"value": np.asarray(v).tolist(), "error": np.asarray(e).tolist()} for k, (v, e) in numbers.items()}}
-        with atomic_output(args.json) as tmp:
-            tmp.write_text(json.dumps(doc, indent=1) + "\n")
+        _write_json(args.json, doc)
     if args.csv:
         lines = ["quantity,index,value,std_error"]
         for k, (v, e) in numbers.items():
