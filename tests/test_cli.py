@@ -590,6 +590,23 @@ def test_analyse_prints_the_paper_numbers_of_any_packing_file(tmp_path, small_pa
         np.testing.assert_allclose(a[key]["value"], b[key]["value"])
 
 
+def test_analyse_says_when_its_files_were_made_with_different_physics(tmp_path):
+    """Files of two ensembles (the amorphous radii and the crystal's) given to one analyse are
+    measured together, as asked, but it says in what they differ (and the JSON records it); two
+    files of one ensemble (another seed) draw no such note."""
+    for name, radii, seeds in (("a.h5", ("0.4", "0.6"), "0-1"), ("b.h5", ("0.4", "0.6"), "2-3"),
+                               ("c.h5", ("0.49", "0.51"), "0-1")):
+        granstat("pack", *SMALL, "--radii", *radii, "--seeds", seeds, "-o", tmp_path / name, check_rc=0)
+    same = granstat("analyse", tmp_path / "a.h5", tmp_path / "b.h5", "--bulk", "2", "5", check_rc=0)
+    assert "note: the files were made with different" not in same.stdout
+    mixed = granstat("analyse", tmp_path / "a.h5", tmp_path / "c.h5", "--bulk", "2", "5", "--json",
+                     tmp_path / "m.json", check_rc=0)
+    note = next(line for line in mixed.stdout.splitlines() if line.startswith("note: the files were made"))
+    assert "r_min (0.4 in " in note and "0.49 in " in note and "r_max (" in note and "width" not in note
+    doc = _strict_json(tmp_path / "m.json")
+    assert doc["differing_parameters"]["r_min"] == {str(tmp_path / "a.h5"): 0.4, str(tmp_path / "c.h5"): 0.49}
+
+
 def test_a_bulk_window_above_the_packings_is_said_to_determine_nothing(tmp_path, small_packings):
     """The small packings' top is at h ~ 15: a bulk of 100 <= h < 120 holds no particle, so every
     bulk number is nan (not the 0 +- 0 fractions and a peak at the first bin that an empty

@@ -371,6 +371,21 @@ def _cmd_wall_forces(args: argparse.Namespace) -> int:
     return EXIT_FAILURE if est.unphysical else 0
 
 
+def _differing_physics(files: Sequence[str]) -> dict[str, list[tuple[str, object]]]:
+    """The generating parameters of :data:`granstat.params.PHYSICS_KEYS` in which the files that
+    state them differ: key -> (file, value) of each such file."""
+    from .io import file_parameters
+    from .params import PHYSICS_KEYS
+
+    stated = [(str(path), file_parameters(path)) for path in files]
+    out = {}
+    for key in PHYSICS_KEYS:
+        values = [(path, params[key]) for path, params in stated if key in params]
+        if len({json.dumps(v, sort_keys=True) for _, v in values}) > 1:
+            out[key] = values
+    return out
+
+
 def _json_ready(value):
     """``value`` with its numbers as JSON has them: JSON has no NaN or infinity (a strict reader,
     such as jq or a browser, refuses a file that holds one), so a number the data do not
@@ -511,6 +526,11 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
     numbers = paper_numbers(m)
     print(f"{m.realizations} packings from {len(args.files)} file(s); bulk {config.bulk[0]:g} <= h < "
           f"{config.bulk[1]:g}; n_c rules: bulk {config.nc_rule_bulk}, bottom {config.nc_rule_bottom}")
+    differing = _differing_physics(args.files)
+    if differing:
+        print("note: the files were made with different " + "; ".join(
+            f"{key} ({', '.join(f'{value!r} in {path}' for path, value in values)})" for key, values in differing.items())
+              + ": their packings are measured as one ensemble")
     if np.all(np.isnan(numbers["rho_bulk"][0])):
         print(f"note: no particle lies in the bulk {config.bulk[0]:g} <= h < {config.bulk[1]:g} (the top surface is "
               f"at h = {float(numbers['top_surface'][0]):.3g}): the bulk's numbers are not determined (nan); "
@@ -526,6 +546,7 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
                 print(f"  n_c={i}  " + "  ".join(f"{v:6.2f}+-{e:4.2f}" for v, e in zip(row, erow)))
     if args.json:
         doc = {"files": [str(p) for p in args.files], "realizations": m.realizations, "config": config.to_dict(),
+               "differing_parameters": {key: dict(values) for key, values in differing.items()},
                **{k: {"value": np.asarray(v).tolist(), "error": np.asarray(e).tolist()} for k, (v, e) in numbers.items()}}
         _write_json(args.json, doc)
     if args.csv:

@@ -37,6 +37,11 @@ needs about ``(2 r_max gas_spacing / (2 r_max + skin))^2`` cells a particle: the
 Preparation)."""
 NEIGHBOR_CELLS_MIN = 2**22
 """The cells allowed whatever the number of particles (a few milliseconds a build)."""
+PHYSICS_KEYS = ("n", "r_min", "r_max", "width", "deformation", "damping_ratio", "floor_damping", "protocol", "gas",
+                "gas_spacing", "deposition", "feed_speed", "feed_height", "engine", "friction", "rolling_friction")
+"""The generating parameters (a packing file's ``parameters``) that set what a packing is -- its
+system, its physics and its preparation -- rather than how precisely it is computed (the step,
+the skins, the static criterion): packings that differ in one belong to different ensembles."""
 
 
 @dataclass(frozen=True)
