@@ -189,6 +189,23 @@ def test_an_ensemble_of_files_under_any_name_plays_the_paper_role(ci_run, tmp_pa
         assert (wd / "results/tables" / name).read_bytes() == (ci_run / "results/tables" / name).read_bytes()
 
 
+def test_an_ensemble_of_files_of_two_systems_is_refused_before_any_job(ci_run, tmp_path):
+    """A glob that catches the crystal's packings with the amorphous ones would pool two systems
+    into one ensemble: the config check names the key, the parameter and two files, and no job runs."""
+    wd = _copy_workflow(tmp_path)
+    cfg = yaml.safe_load(open(wd / "config/ci.yaml"))
+    cfg["ensembles"] = {"amorphous": {"files": str(ci_run / "results/packings/*/batch0000.h5"),
+                                      "nc_rule_bulk": "none", "nc_rule_bottom": "angle"},
+                        "crystalline": cfg["ensembles"]["crystalline"]}
+    cfg.pop("crosscheck", None)
+    (wd / "config/files.yaml").write_text(yaml.safe_dump(cfg))
+    shutil.copy(wd / "config/files.yaml", wd / "config/config.yaml")
+    res = _snakemake(wd, "--cores", "1", "table2", "--configfile", "config/files.yaml", timeout=300)
+    assert res.returncode != 0
+    assert "config key 'ensembles.amorphous.files': the files were made with different r_min" in res.stdout + res.stderr
+    assert not (wd / "results").exists()
+
+
 @pytest.mark.skipif(shutil.which("lmp") is None, reason="LAMMPS not installed (apt-get install lammps; .ci/run does)")
 def test_crosscheck_runs_on_the_ci_config(tmp_path):
     wd = _copy_workflow(tmp_path)

@@ -371,21 +371,6 @@ def _cmd_wall_forces(args: argparse.Namespace) -> int:
     return EXIT_FAILURE if est.unphysical else 0
 
 
-def _differing_physics(files: Sequence[str]) -> dict[str, list[tuple[str, object]]]:
-    """The generating parameters of :data:`granstat.params.PHYSICS_KEYS` in which the files that
-    state them differ: key -> (file, value) of each such file."""
-    from .io import file_parameters
-    from .params import PHYSICS_KEYS
-
-    stated = [(str(path), file_parameters(path)) for path in files]
-    out = {}
-    for key in PHYSICS_KEYS:
-        values = [(path, params[key]) for path, params in stated if key in params]
-        if len({json.dumps(v, sort_keys=True) for _, v in values}) > 1:
-            out[key] = values
-    return out
-
-
 def _json_ready(value):
     """``value`` with its numbers as JSON has them: JSON has no NaN or infinity (a strict reader,
     such as jq or a browser, refuses a file that holds one), so a number the data do not
@@ -481,8 +466,9 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
 
     from .analysis import AnalysisConfig
     from .measurement import EnsembleMeasurement
-    from .io import atomic_output, position_digests, read_inventory, read_packings
+    from .io import atomic_output, differing_parameters, position_digests, read_inventory, read_packings
     from .packing import GeometryError, NotStaticError, check_measurable
+    from .params import PHYSICS_KEYS
     from .summary import paper_numbers
 
     try:
@@ -526,7 +512,7 @@ def _cmd_analyse(args: argparse.Namespace) -> int:
     numbers = paper_numbers(m)
     print(f"{m.realizations} packings from {len(args.files)} file(s); bulk {config.bulk[0]:g} <= h < "
           f"{config.bulk[1]:g}; n_c rules: bulk {config.nc_rule_bulk}, bottom {config.nc_rule_bottom}")
-    differing = _differing_physics(args.files)
+    differing = differing_parameters(args.files, PHYSICS_KEYS)
     if differing:
         print("note: the files were made with different " + "; ".join(
             f"{key} ({', '.join(f'{value!r} in {path}' for path, value in values)})" for key, values in differing.items())

@@ -43,7 +43,7 @@ import hashlib
 import json
 import os
 import tempfile
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 
 import h5py
@@ -256,6 +256,18 @@ def file_parameters(path: str | os.PathLike) -> dict:
             return json.loads(f.attrs.get("parameters", "{}"))
         except json.JSONDecodeError:
             raise FormatError(f"{path}: attribute 'parameters' is not JSON") from None
+
+
+def differing_parameters(paths: Sequence[str | os.PathLike], keys: Sequence[str]) -> dict[str, list[tuple[str, object]]]:
+    """The generating parameters among ``keys`` in which the packing files that state them differ
+    (e.g. :data:`granstat.params.PHYSICS_KEYS`): key -> ``(file, value)`` of each such file."""
+    stated = [(str(path), file_parameters(path)) for path in paths]
+    out = {}
+    for key in keys:
+        values = [(path, params[key]) for path, params in stated if key in params]
+        if len({json.dumps(v, sort_keys=True) for _, v in values}) > 1:
+            out[key] = values
+    return out
 
 
 def check_packing(pk: Packing, where: str) -> None:

@@ -29,7 +29,8 @@ def roles(cfg=None):
 def _check_config(cfg):
     """Cross-key checks the JSON schema cannot express; each names the key."""
     from granstat.analysis import AnalysisConfig
-    from granstat.params import PackingParams
+    from granstat.io import differing_parameters
+    from granstat.params import PHYSICS_KEYS, PackingParams
     from granstat.lammps import unsupported as lammps_unsupported
 
     for role, name in roles(cfg).items():
@@ -45,6 +46,14 @@ def _check_config(cfg):
                                  "'files' and the n_c rules")
             if not glob.glob(ens["files"]):
                 raise ValueError(f"config key 'ensembles.{name}.files': no file matches {ens['files']!r}")
+            # one ensemble: its files made with one system and preparation (those that state theirs)
+            differing = differing_parameters(sorted(glob.glob(ens["files"])), PHYSICS_KEYS)
+            if differing:
+                key, values = next(iter(differing.items()))
+                (a, va), (b, vb) = values[0], next(v for v in values if v[1] != values[0][1])
+                raise ValueError(f"config key 'ensembles.{name}.files': the files were made with different "
+                                 f"{key} ({va!r} in {a}, {vb!r} in {b}); an ensemble is one system and "
+                                 "preparation: give each its own ensemble")
             continue
         missing = [k for k in GENERATED_KEYS if k not in ens] + ([] if source == "lammps" or "protocol" in ens
                                                                    else ["protocol"])
