@@ -327,7 +327,6 @@ def estimate_from_wall_forces(forces: np.ndarray, bin_width: float = 0.05, tail_
     n = w.size
     edges = np.arange(0.0, w_fit + 0.5 * fine_bin, fine_bin)
     counts = np.histogram(w, edges)[0].astype(np.float64)
-    flags: list[str] = []
     small = int(counts.sum())
     if small >= MIN_SMALL_W:
         theta = _fit_small_w(counts, n, edges)
@@ -339,11 +338,10 @@ def estimate_from_wall_forces(forces: np.ndarray, bin_width: float = 0.05, tail_
         spread = boot.std(axis=0, ddof=1)
     else:
         theta = spread = np.full(7, np.nan)
-        flags.append(f"rho_0 and P(0+) not determined: {small} of {n} forces below w = {w_fit:g}, fewer than "
-                     f"the {MIN_SMALL_W} the small-w fit needs")
     rho0_v, p0_v = float(theta[0]), float(theta[3])
     rho0_e, p0_e = float(spread[0]), float(spread[3])
     rho1_v, rho1_e = p0_v / p1_zero, p0_e / p1_zero
+    flags: list[str] = []
     resolved = bool(theta[1] >= PEAK_RESOLUTION * theta[2])
     # no weight in the peak in the fit and in every resample: rho_0 sits on its bound, where the
     # resamples cannot spread, and a spread of 0 would pass for an exact zero
@@ -351,7 +349,8 @@ def estimate_from_wall_forces(forces: np.ndarray, bin_width: float = 0.05, tail_
     rho0 = Estimate(rho0_v, rho0_e, resolved and not at_bound and rho0_e <= UNDETERMINED_SPREAD)
     rho1 = Estimate(rho1_v, rho1_e, resolved and rho1_e <= UNDETERMINED_SPREAD)
     if small < MIN_SMALL_W:
-        pass  # said above
+        flags.append(f"rho_0 and P(0+) not determined: {small} of {n} forces below w = {w_fit:g}, fewer than "
+                     f"the {MIN_SMALL_W} the small-w fit needs")
     elif not resolved:
         flags.append(f"rho_0 and P(0+) not determined: no n_c = 0 peak resolved from w = 0 (fitted at "
                      f"w = {theta[1]:.3f} with width {theta[2]:.3f}, fewer than {PEAK_RESOLUTION:g} widths "
